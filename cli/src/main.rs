@@ -408,9 +408,9 @@ fn run_detect(args: &DetectArgs) -> Result<(), String> {
     let thresholds = match (&args.threshold, &args.thresholds, &args.calibration) {
         (Some(t), _, _) => Thresholds::Uniform(*t),
         (None, Some(v), _) => Thresholds::PerJoint(v.clone()),
-        (None, None, Some(path)) => Thresholds::Calibrated(Box::new(
-            resgen_runtime::observers::velocity_threshold::VelocityThresholds::load(path).map_err(|e| e.to_string())?,
-        )),
+        (None, None, Some(path)) => {
+            Thresholds::Calibrated(Box::new(resgen_runtime::io::calibration::read(path).map_err(|e| e.to_string())?))
+        }
         (None, None, None) => Thresholds::Auto,
     };
     let options = Options {
@@ -471,7 +471,7 @@ fn run_calibrate(args: &CalibrateArgs) -> Result<(), String> {
         ..CalibrationOptions::default()
     };
     let th = VelocityThresholds::calibrate(&data, &options).map_err(|e| e.to_string())?;
-    th.save(&args.out).map_err(|e| e.to_string())?;
+    resgen_runtime::io::calibration::write(&th, &args.out).map_err(|e| e.to_string())?;
     for (i, j) in th.joints().iter().enumerate() {
         let (lo, hi) = j.envelope();
         eprintln!(

@@ -1,6 +1,7 @@
 //! Seed 004's velocity-based variable thresholds: calibration on synthetic data, files, the
 //! allocation-free detector, and the paper's claim on a simulated YuMi arm with friction.
 
+use resgen_runtime::io::calibration::{self, CalibrationFileError};
 use resgen_runtime::model::RobotBuilder;
 use resgen_runtime::observers::momentum::{Discretization, MomentumConfig, MomentumObserver};
 use resgen_runtime::observers::velocity_threshold::{
@@ -364,12 +365,12 @@ fn temp_path(tag: &str) -> std::path::PathBuf {
 fn save_load_round_trip_is_exact() {
     let th = synthetic_thresholds();
     let path = temp_path("roundtrip");
-    th.save(&path).unwrap();
-    let back = VelocityThresholds::load(&path).unwrap();
+    calibration::write(&th, &path).unwrap();
+    let back = calibration::read(&path).unwrap();
     let _ = std::fs::remove_file(&path);
     assert_eq!(back, th);
-    let text = th.to_json_string().unwrap();
-    assert_eq!(VelocityThresholds::from_json_str(&text, "mem").unwrap(), th);
+    let text = calibration::to_json_string(&th).unwrap();
+    assert_eq!(calibration::parse(&text, "mem").unwrap(), th);
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(v["format"], "resgen-velocity-thresholds");
     assert_eq!(v["version"], 1);
@@ -379,15 +380,15 @@ fn save_load_round_trip_is_exact() {
 #[test]
 fn malformed_files_name_the_file_and_the_field() {
     let th = synthetic_thresholds();
-    let good: serde_json::Value = serde_json::from_str(&th.to_json_string().unwrap()).unwrap();
+    let good: serde_json::Value = serde_json::from_str(&calibration::to_json_string(&th).unwrap()).unwrap();
     let path = temp_path("malformed");
     let file = path.display().to_string();
     let check = |text: String, field: &str, words: &str| {
         std::fs::write(&path, text).unwrap();
-        let e = VelocityThresholds::load(&path).unwrap_err();
+        let e = calibration::read(&path).unwrap_err();
         let msg = e.to_string();
         match &e {
-            VelocityThresholdError::Field { file: f, field: got, .. } => {
+            CalibrationFileError::Field { file: f, field: got, .. } => {
                 assert_eq!((f.as_str(), got.as_str()), (file.as_str(), field), "{msg}")
             }
             other => panic!("expected a field error for {field}, got {other:?}"),
@@ -406,6 +407,8 @@ fn malformed_files_name_the_file_and_the_field() {
     check(edit(&|v| v["joints"][1]["bin_width"] = 0.0.into()), "joints[1].bin_width", "> 0");
     check(edit(&|v| v["joints"][0]["gain"] = serde_json::Value::Null), "joints[0].gain", "null");
     check(edit(&|v| v["joints"][0]["bins"] = serde_json::json!([])), "joints[0].bins", "empty");
+    check(edit(&|v| v["joints"] = serde_json::json!([])), "joints", "empty");
+    check(edit(&|v| v["dt"] = (-1.0).into()), "dt", "> 0");
     check(edit(&|v| v["joints"][0]["gamma_"] = 1.0.into()), "joints[0].gamma_", "unknown field");
     check(edit(&|v| v["version"] = 2.into()), "version", "unsupported version 2");
     check(edit(&|v| v["format"] = "other".into()), "format", "resgen-velocity-thresholds");
@@ -414,11 +417,11 @@ fn malformed_files_name_the_file_and_the_field() {
     check("[1, 2]".into(), "", "expected an object");
     // Not JSON: line and column.
     std::fs::write(&path, "{\"format\": \"resgen-velocity-thresholds\",\n  \"version\": 1,,\n}").unwrap();
-    let msg = VelocityThresholds::load(&path).unwrap_err().to_string();
+    let msg = calibration::read(&path).unwrap_err().to_string();
     assert!(msg.contains(&file) && msg.contains("line 2"), "{msg}");
     let _ = std::fs::remove_file(&path);
     // Missing file.
-    let msg = VelocityThresholds::load(&path).unwrap_err().to_string();
+    let msg = calibration::read(&path).unwrap_err().to_string();
     assert!(msg.contains(&file), "{msg}");
 }
 
