@@ -147,7 +147,7 @@ pub fn write(th: &VelocityThresholds, path: impl AsRef<Path>) -> Result<(), Cali
     std::fs::write(path, text + "\n").map_err(|source| CalibrationFileError::Io { file, source })
 }
 
-/// Reads thresholds written by [`write`].
+/// Reads thresholds written by [`write()`].
 ///
 /// # Errors
 /// The file cannot be read, is not JSON, or a field is missing, unknown, of the wrong type or

@@ -279,7 +279,7 @@ impl VelocityThresholds {
     }
 
     /// `(LT, UT)` of eqs. (31)–(32) for joint `joint` at velocity `qd`, given `ĥ` and the filtered
-    /// friction error `K_I (e^{−K_I t} * τ̂_fme(q̇))` (the state a [`VelocityDetector`] keeps).
+    /// friction error `K_I (e^{−K_I t} * τ̂_fme(q̇))` (the state a [`VelocityDetector`](super::VelocityDetector) keeps).
     /// A missing joint gets `(−∞, +∞)`.
     pub fn bounds(&self, joint: usize, qd: Real, h: Real, fme_filtered: Real) -> (Real, Real) {
         match self.joints.get(joint) {
