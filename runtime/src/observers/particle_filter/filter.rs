@@ -1,159 +1,22 @@
-//! The contact particle filter (CPF): the contact point on the isolated link's surface as the
-//! posterior of a particle filter whose measurement is the momentum residual.
-//!
-//! Sources: Manuelli & Tedrake, "Localizing external contact using proprioceptive sensors: the
-//! Contact Particle Filter", IROS 2016 (the CPF; friction-cone constrained force fit); seed 003
-//! (Zurlo, Heitmann, Morlock, De Luca), §III-B and Algorithm 1: particles on the surface of the
-//! link, initialized around the pseudo-inverse estimate of [`contact`](super::contact), 150
-//! particles updated at 20 Hz; Thrun, Burgard & Fox, *Probabilistic Robotics* (2005), §4.3
-//! (importance resampling; the low-variance, i.e. systematic, sampler of Table 4.4).
-//!
-//! State of particle `m`: a point `x^[m]` on the surface of one of the body's collision shapes
-//! (body frame, m), with its outward normal. One [`update`](ContactParticleFilter::update) with the
-//! configuration `q` and the residual `r ≈ τ_ext` (`n`, N·m):
-//!
-//! 1. **Motion model** (seed 003 eq. (14)): random walk `x ← x + N(0, σ_motion² I₃)`, then
-//!    projection back onto the nearest surface point of the body's shapes.
-//! 2. **Measurement model** (seed 003 eqs. (15)–(18); Manuelli & Tedrake eq. (9)): with
-//!    `W = Σ_meas⁻¹ = diag(1/σ_i²)`, the force that best explains `r` at the particle,
-//!    `f^[m] = argmin ‖r − J_c(q, x^[m])ᵀ f‖²_W`, either unconstrained (the weighted
-//!    pseudo-inverse, eq. (17)), constrained to push (`f · n ≤ 0`, exact single-constraint
-//!    solution), or constrained to a polyhedral friction cone (`f = Σ α_k d_k`, `α ≥ 0`,
-//!    non-negative least squares by projected Gauss–Seidel); the weight is multiplied by the
-//!    Gaussian likelihood `exp(−½ cost)`. `J_c = [I₃, −S(ρ)] J_o` is built from the body-origin
-//!    Jacobian `J_o` once per update (`ρ` the point's world offset from the body origin), so each
-//!    particle costs `O(1)` in `n`.
-//! 3. **Estimate**: weighted mean of the particles projected onto the surface, or the particle of
-//!    largest weight; the force is re-fitted at the estimated point.
-//! 4. **Importance resampling**: systematic resampling when the effective sample size
-//!    `1 / Σ w²` falls below `resample_threshold · N`.
-//!
-//! Randomness comes from a seeded [`SplitMix64`], so a run is reproducible. After construction,
-//! [`initialize`](ContactParticleFilter::initialize) and `update` allocate nothing.
+//! The contact particle filter's loop (seed 003, Algorithm 1): initialization on the link surface,
+//! then per update the motion model, the residual likelihood, the estimate and systematic
+//! resampling (see the [module docs](super)).
 
-use nalgebra::{DMatrix, Matrix2, Matrix3, Vector2, Vector3};
+use nalgebra::DMatrix;
 
-use super::contact::{
-    ContactError, InverseConfig, Localization, NormalEquations, bounding_radius, is_supported, normal_equations_from,
-    project_to_surface, solve3,
-};
-use super::{ObserverError, check_finite};
+use super::fit::fit;
+use super::{CpfConfig, CpfEstimate, EstimateMode, ForceConstraint, MAX_CONE_EDGES, Particle};
 use crate::algorithms::check_len;
 use crate::dynamics::{Dynamics, check_body};
 use crate::model::Collision;
+use crate::observers::contact::{
+    ContactError, Localization, bounding_radius, is_supported, normal_equations_from, project_to_surface,
+};
+use crate::observers::{ObserverError, check_finite};
 use crate::sample_models::SplitMix64;
 use crate::spatial::{Real, Vec3};
 
-/// Maximum number of edges of the polyhedral friction cone.
-pub const MAX_CONE_EDGES: usize = 8;
-
-/// Constraint on the force fitted at a particle.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum ForceConstraint {
-    /// None: the weighted pseudo-inverse of seed 003 eq. (17).
-    Free,
-    /// The force pushes into the surface: `f · n ≤ 0` (`n` outward).
-    Push,
-    /// The force lies in the polyhedral friction cone with `edges` generators
-    /// `d_k = −n + μ t_k` (Manuelli & Tedrake 2016); `3 ≤ edges ≤` [`MAX_CONE_EDGES`].
-    FrictionCone {
-        /// Friction coefficient `μ`.
-        mu: Real,
-        /// Number of generators.
-        edges: usize,
-    },
-}
-
-/// Which particle statistic is reported as the contact point.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum EstimateMode {
-    /// Weighted mean of the particles, projected onto the surface.
-    WeightedMean,
-    /// The particle of largest weight.
-    Best,
-}
-
-/// Configuration of a [`ContactParticleFilter`].
-#[derive(Clone, Debug, PartialEq)]
-pub struct CpfConfig {
-    /// Number of particles `N` (seed 003: 150).
-    pub particles: usize,
-    /// Standard deviation of the random walk per update (m).
-    pub motion_std: Real,
-    /// Standard deviation of the initial cloud around the prior point (m).
-    pub init_std: Real,
-    /// Residual noise standard deviation per joint `σ_i` (N·m or N), length `n`: the likelihood is
-    /// `exp(−½ Σ_i (r_i − (J_cᵀ f)_i)² / σ_i²)`.
-    pub measurement_std: Vec<Real>,
-    /// Resample when the effective sample size is below this fraction of `N` (`0..=1`).
-    pub resample_threshold: Real,
-    /// Constraint on the fitted force.
-    pub constraint: ForceConstraint,
-    /// Pseudo-inverse settings of the unconstrained `3 × 3` fit.
-    pub inverse: InverseConfig,
-    /// Reported estimate.
-    pub estimate: EstimateMode,
-    /// Seed of the generator.
-    pub seed: u64,
-}
-
-impl CpfConfig {
-    /// `n` joints with residual noise `sigma` each: 150 particles, 5 mm random walk, 2 cm initial
-    /// spread, resampling below `N/2`, pushing forces, weighted-mean estimate, seed 1.
-    pub fn new(n: usize, sigma: Real) -> Self {
-        CpfConfig {
-            particles: 150,
-            motion_std: 0.005,
-            init_std: 0.02,
-            measurement_std: vec![sigma; n],
-            resample_threshold: 0.5,
-            constraint: ForceConstraint::Push,
-            inverse: InverseConfig::default(),
-            estimate: EstimateMode::WeightedMean,
-            seed: 1,
-        }
-    }
-}
-
-/// One contact hypothesis.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Particle {
-    /// Point on the surface (body frame, m).
-    pub point: Vec3,
-    /// Outward unit normal there (body frame).
-    pub normal: Vec3,
-    /// Index of the shape in the filter's [`collisions`](ContactParticleFilter::collisions).
-    pub shape: usize,
-    /// Force fitted at the last update (N, world axes).
-    pub force: Vec3,
-    /// `‖r − J_cᵀ f‖²_W` at the last update.
-    pub cost: Real,
-    /// Normalized importance weight.
-    pub weight: Real,
-}
-
-/// The filter's output after an update.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CpfEstimate {
-    /// Estimated contact point (body frame, m).
-    pub point_body: Vec3,
-    /// The same point in world coordinates (m).
-    pub point_world: Vec3,
-    /// Outward normal at the point (body frame).
-    pub normal_body: Vec3,
-    /// Force fitted at the point (N, world axes).
-    pub force: Vec3,
-    /// Fit cost `‖r − J_cᵀ f‖²_W` at the point.
-    pub cost: Real,
-    /// Effective sample size `1 / Σ w²` before resampling.
-    pub ess: Real,
-    /// Weighted RMS distance of the particles from the estimate (m): the cloud's spread.
-    pub spread: Real,
-    /// Whether the particles were resampled in this update.
-    pub resampled: bool,
-}
-
-/// Contact particle filter on one body (see the [module docs](self)).
+/// Contact particle filter on one body (see the [module docs](super)).
 #[derive(Clone, Debug)]
 pub struct ContactParticleFilter {
     cfg: CpfConfig,
@@ -429,86 +292,4 @@ impl ContactParticleFilter {
         }
         std::mem::swap(&mut self.particles, &mut self.scratch);
     }
-}
-
-/// An orthonormal pair spanning the plane orthogonal to the unit vector `n`.
-fn tangents(n: &Vec3) -> (Vec3, Vec3) {
-    let a = if n.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };
-    let t1 = (a - n * n.dot(&a)).try_normalize(1e-12).unwrap_or_else(Vec3::z);
-    (t1, n.cross(&t1))
-}
-
-/// Force at `point` (body frame, outward normal `normal_body`) minimizing `‖r − J_cᵀ f‖²_W` under
-/// the configured constraint, and its cost.
-fn fit(ne: &NormalEquations, point: &Vec3, normal_body: &Vec3, cfg: &CpfConfig) -> Result<(Vec3, Real), ContactError> {
-    let (a, b) = ne.point_system(point);
-    let n = ne.world_x_body.rot * normal_body;
-    let (free, _) = solve3(&a, &b, &cfg.inverse)?;
-    let f = match cfg.constraint {
-        ForceConstraint::Free => free,
-        _ if n.norm_squared() < 0.5 => free,
-        ForceConstraint::Push => {
-            if free.dot(&n) <= 0.0 {
-                free
-            } else {
-                // Active constraint n·f = 0: minimize over the tangent plane, f = T y.
-                let (t1, t2) = tangents(&n);
-                let at1 = a * t1;
-                let at2 = a * t2;
-                let mut m = Matrix2::new(t1.dot(&at1), t1.dot(&at2), t2.dot(&at1), t2.dot(&at2));
-                let ridge = 1e-12 * (m[(0, 0)] + m[(1, 1)]).max(Real::MIN_POSITIVE);
-                m[(0, 0)] += ridge;
-                m[(1, 1)] += ridge;
-                let rhs = Vector2::new(t1.dot(&b), t2.dot(&b));
-                match m.try_inverse() {
-                    Some(mi) => {
-                        let y = mi * rhs;
-                        t1 * y[0] + t2 * y[1]
-                    }
-                    None => Vec3::zeros(),
-                }
-            }
-        }
-        ForceConstraint::FrictionCone { mu, edges } => cone_fit(&a, &b, &n, mu, edges.min(MAX_CONE_EDGES)),
-    };
-    Ok((f, ne.cost(&a, &b, &f)))
-}
-
-/// Non-negative least squares over the generators `d_k = −n + μ (cos θ_k t₁ + sin θ_k t₂)`:
-/// minimize `αᵀ H α − 2 cᵀ α`, `α ≥ 0`, with `H = Dᵀ A D`, `c = Dᵀ b`, by projected Gauss–Seidel
-/// (converges for this convex problem; 200 sweeps, stopped early once no coefficient moves).
-fn cone_fit(a: &Matrix3<Real>, b: &Vector3<Real>, n: &Vec3, mu: Real, edges: usize) -> Vec3 {
-    let (t1, t2) = tangents(n);
-    let mut d = [Vec3::zeros(); MAX_CONE_EDGES];
-    for (k, dk) in d.iter_mut().enumerate().take(edges) {
-        let th = 2.0 * std::f64::consts::PI * k as Real / edges as Real;
-        *dk = -n + (t1 * th.cos() + t2 * th.sin()) * mu;
-    }
-    let mut h = [[0.0; MAX_CONE_EDGES]; MAX_CONE_EDGES];
-    let mut c = [0.0; MAX_CONE_EDGES];
-    let mut trace = 0.0;
-    for i in 0..edges {
-        let adi = a * d[i];
-        c[i] = d[i].dot(b);
-        for j in 0..edges {
-            h[j][i] = d[j].dot(&adi);
-        }
-        trace += h[i][i];
-    }
-    let ridge = 1e-12 * trace.max(Real::MIN_POSITIVE);
-    let mut alpha = [0.0; MAX_CONE_EDGES];
-    for _ in 0..200 {
-        let mut moved: Real = 0.0;
-        for i in 0..edges {
-            let hii = h[i][i] + ridge;
-            let grad = c[i] - (0..edges).map(|j| h[i][j] * alpha[j]).sum::<Real>();
-            let new = (alpha[i] + grad / hii).max(0.0);
-            moved = moved.max((new - alpha[i]).abs() * hii.sqrt());
-            alpha[i] = new;
-        }
-        if moved < 1e-12 {
-            break;
-        }
-    }
-    (0..edges).fold(Vec3::zeros(), |f, k| f + d[k] * alpha[k])
 }
