@@ -14,7 +14,9 @@
 //! * [`particle_filter`] — the contact particle filter on the isolated link's surface (seed 003).
 //!
 //! Every step is allocation-free and `O(1)` in time; a non-finite input is reported as an
-//! [`ObserverError`] and leaves the observer's state as it was; `reset` restarts it.
+//! [`ObserverError`] and leaves the observer's state as it was; `reset` restarts it. Observers take
+//! a dynamics model and samples, never files: calibrated thresholds are read and written by
+//! [`crate::io::calibration`]. [`momentum::MomentumObserver`] shows one observer step.
 
 pub mod contact;
 pub mod energy;

@@ -83,6 +83,39 @@ impl MomentumConfig {
 }
 
 /// The momentum observer's state and buffers (see the [module docs](self)).
+///
+/// # Example
+///
+/// A random three-joint tree held still by its motors (`q̇ = 0`, `τ_m = g(q)`) is a sample the
+/// model explains: the residual stays at zero. An external torque that takes over part of the
+/// load shows up in `r` after a few time constants `1/K_o`.
+///
+/// ```
+/// use nalgebra::DVector;
+/// use resgen_runtime::observers::momentum::{MomentumConfig, MomentumObserver};
+/// use resgen_runtime::sample_models::{TreeOptions, random_tree};
+/// use resgen_runtime::{Dynamics, RuntimeDynamics};
+///
+/// let mut dynamics = RuntimeDynamics::new(random_tree(3, 1, TreeOptions::default())?);
+/// let mut observer = MomentumObserver::new(MomentumConfig::new(3, 50.0, 1e-3))?; // K_o = 50/s, 1 kHz
+/// let (q, qd) = ([0.3, -0.5, 1.0], [0.0; 3]);
+/// let mut g = DVector::zeros(3);
+/// dynamics.gravity(&q, &mut g)?;
+/// for _ in 0..100 {
+///     observer.step(&mut dynamics, &q, &qd, g.as_slice(), &[])?;
+/// }
+/// assert!(observer.residual().norm() < 1e-9);
+///
+/// // A push τ_ext: the motors now hold g(q) − τ_ext. After 0.2 s (10 time constants) r ≈ τ_ext.
+/// let tau_ext = [0.0, 2.0, -1.0];
+/// let tau_m: Vec<f64> = (0..3).map(|i| g[i] - tau_ext[i]).collect();
+/// for _ in 0..200 {
+///     observer.step(&mut dynamics, &q, &qd, &tau_m, &[])?;
+/// }
+/// let r = observer.residual();
+/// assert!((0..3).all(|i| (r[i] - tau_ext[i]).abs() < 1e-3), "r = {r}");
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug)]
 pub struct MomentumObserver {
     cfg: MomentumConfig,
