@@ -216,8 +216,6 @@ impl JointThresholds {
 }
 
 /// Seed 004's velocity-based variable thresholds for all joints of one observer (see the
-
-/// Seed 004's velocity-based variable thresholds for all joints of one observer (see the
 /// [module docs](super)). Made by [`calibrate`](Self::calibrate) or [`new`](Self::new) (a file:
 /// [`crate::io::calibration::read`]); run with a [`VelocityDetector`](super::VelocityDetector).
 #[derive(Clone, Debug, PartialEq)]
