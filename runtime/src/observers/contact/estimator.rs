@@ -1,6 +1,7 @@
 //! The contact chain on a robot: [`ContactEstimator`], a workspace preallocated for `n` joints that
 //! evaluates a body Jacobian once and runs steps 1–4 (wrench, line of action, contact point, force
-//! at the point).
+//! at the point; seed 001 "Contact wrench identification"; Haddadin, De Luca & Albu-Schäffer,
+//! T-RO 2017, §VI).
 
 use nalgebra::Vector6;
 

@@ -1,5 +1,6 @@
 //! Steps 2 and 3 of the contact chain: the line of action of an estimated wrench (seed 001; seed 003
-//! eqs. (11)–(12)) and its pushing entry point into the body's collision shapes (seed 003 §III-A).
+//! eqs. (11)–(12); Magrini, Flacco & De Luca, ICRA 2014) and its pushing entry point into the
+//! body's collision shapes (seed 003 §III-A).
 
 use super::ContactError;
 use super::geometry::{closest_on_line, closest_surface_point, line_interval};
