@@ -102,7 +102,7 @@ pub fn plot(det: &Detection, robot: &Robot, path: &Path) -> Result<(), String> {
         }
         chart.draw_series(LineSeries::new(series, BLUE.stroke_width(1))).map_err(|e| err(&e))?;
         for ev in &det.events {
-            let color = if ev.event == "end" { GREEN } else { BLACK };
+            let color = if ev.kind == resgen_runtime::detect::EventKind::End { GREEN } else { BLACK };
             chart
                 .draw_series(LineSeries::new([(ev.t, -peak * 1.1), (ev.t, peak * 1.1)], color.stroke_width(1)))
                 .map_err(|e| err(&e))?;

@@ -3,7 +3,7 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use resgen_runtime::detect::{Mode, Options, detect};
+use resgen_runtime::detect::{EventKind, Mode, Options, detect};
 use resgen_runtime::parse::{LoadOptions, load};
 use resgen_runtime::sim::{Contact, Controller, Fault, FaultKind, Reference, Scenario, Sensors, simulate, to_log};
 use resgen_runtime::spatial::Vec3;
@@ -104,7 +104,7 @@ fn collisions_on_several_links_of_two_robots_are_detected_and_isolated() {
     };
     for (robot, s, body) in cases {
         let ev = events(&robot, &s, &Options::default());
-        let collisions: Vec<_> = ev.iter().filter(|e| e.event == "collision").collect();
+        let collisions: Vec<_> = ev.iter().filter(|e| e.kind == EventKind::Collision).collect();
         assert_eq!(collisions.len(), 1, "{} body {body}: events {ev:?}", robot.name());
         let e = collisions[0];
         let delay = e.t - s.contacts[0].start;
@@ -113,12 +113,12 @@ fn collisions_on_several_links_of_two_robots_are_detected_and_isolated() {
             robot.name(),
             body + 1,
             delay * 1e3,
-            e.link,
+            e.link + 1,
             e.link_name
         );
         assert!((0.0..=0.005).contains(&delay), "{} body {body}: delay {delay}", robot.name());
-        assert_eq!(e.link, body + 1, "{} body {body}: isolated {}", robot.name(), e.link);
-        let end = ev.iter().find(|e| e.event == "end").expect("end event");
+        assert_eq!(e.link, body, "{} body {body}: isolated {}", robot.name(), e.link);
+        let end = ev.iter().find(|e| e.kind == EventKind::End).expect("end event");
         assert!(end.t > s.contacts[0].end && end.t < s.contacts[0].end + 0.1, "end at {}", end.t);
     }
 }
@@ -143,9 +143,9 @@ fn actuator_faults_are_reported_on_their_joint() {
     let p = panda();
     let s = tracking(&p, 1.5, vec![], vec![Fault { joint: 4, kind: FaultKind::LossOfEffectiveness(0.3), start: 0.8 }]);
     let ev = events(&p, &s, &Options { mode: Mode::Fault, ..Options::default() });
-    let faults: Vec<_> = ev.iter().filter(|e| e.event == "fault").collect();
+    let faults: Vec<_> = ev.iter().filter(|e| e.kind == EventKind::Fault).collect();
     assert!(!faults.is_empty(), "{ev:?}");
-    assert_eq!(faults[0].link, 5, "{ev:?}");
+    assert_eq!(faults[0].link, 4, "{ev:?}");
     assert!(faults[0].t >= 0.8 && faults[0].t < 0.82, "{ev:?}");
 }
 
@@ -168,11 +168,11 @@ fn logs_without_velocity_work_with_differences_and_the_velocity_observer() {
     for (velocity, max_delay) in [(VelocitySource::Difference, 0.003), (VelocitySource::Observer(50.0), 0.01)] {
         let mut d = RuntimeDynamics::new(p.clone());
         let ev = detect(&p, &mut d, &log, &Options { velocity, ..Options::default() }).unwrap().events;
-        let col: Vec<_> = ev.iter().filter(|e| e.event == "collision").collect();
+        let col: Vec<_> = ev.iter().filter(|e| e.kind == EventKind::Collision).collect();
         assert_eq!(col.len(), 1, "{velocity:?}: {ev:?}");
         let delay = col[0].t - 1.0;
-        eprintln!("{velocity:?}: detected after {:.1} ms on link {}", delay * 1e3, col[0].link);
-        assert!((-0.0011..=max_delay).contains(&delay) && col[0].link == 4, "{velocity:?}: {ev:?}");
+        eprintln!("{velocity:?}: detected after {:.1} ms on link {}", delay * 1e3, col[0].link + 1);
+        assert!((-0.0011..=max_delay).contains(&delay) && col[0].link == 3, "{velocity:?}: {ev:?}");
     }
 }
 
@@ -181,13 +181,13 @@ fn hard_collisions_and_intentional_pushes_are_told_apart() {
     let y = robot("yumi_left.toml", &[]);
     let com = y.bodies()[4].inertia.com().unwrap() + Vec3::new(0.04, 0.0, 0.0);
     let options = Options { classify: true, ..Options::default() };
-    for (rise, want) in [(0.0, "collision"), (0.6, "contact")] {
+    for (rise, want) in [(0.0, EventKind::Collision), (0.6, EventKind::Contact)] {
         let c = Contact { rise, body: 4, point: com, force: Vec3::new(-8.0, 12.0, 5.0), start: 1.5, end: 2.4 };
         let ev = events(&y, &yumi_regulation(vec![c]), &options);
-        let first = ev.iter().find(|e| e.event != "end").expect("an event");
-        eprintln!("rise {rise} s: {} on link {} at {:.3} s", first.event, first.link, first.t);
-        assert_eq!(first.event, want, "{ev:?}");
-        assert_eq!(first.link, 5);
+        let first = ev.iter().find(|e| e.kind != EventKind::End).expect("an event");
+        eprintln!("rise {rise} s: {:?} on link {} at {:.3} s", first.kind, first.link + 1, first.t);
+        assert_eq!(first.kind, want, "{ev:?}");
+        assert_eq!(first.link, 4);
     }
 }
 
@@ -207,16 +207,16 @@ fn isolation_on_a_tree_names_the_branch() {
         s.reference = Reference::Setpoint(s.q0.clone());
         s.qd0 = vec![0.0; 9];
         let ev = events(&p, &s, &Options::default());
-        let col: Vec<_> = ev.iter().filter(|e| e.event == "collision").collect();
+        let col: Vec<_> = ev.iter().filter(|e| e.kind == EventKind::Collision).collect();
         assert_eq!(col.len(), 1, "{ev:?}");
         eprintln!(
             "tree: contact on body {} ({}) isolated as link {} ({})",
             body + 1,
             p.bodies()[body].name,
-            col[0].link,
+            col[0].link + 1,
             col[0].link_name
         );
-        assert_eq!(col[0].link, body + 1, "{ev:?}");
+        assert_eq!(col[0].link, body, "{ev:?}");
     }
 }
 
@@ -282,11 +282,11 @@ fn simultaneous_contacts_on_two_branches_are_two_events() {
     s.reference = Reference::Setpoint(s.q0.clone());
     s.qd0 = vec![0.0; 9];
     let ev = events(&p, &s, &Options::default());
-    let col: Vec<_> = ev.iter().filter(|e| e.event == "collision").collect();
+    let col: Vec<_> = ev.iter().filter(|e| e.kind == EventKind::Collision).collect();
     assert_eq!(col.len(), 2, "{ev:?}");
     for (e, (body, start)) in col.iter().zip([(l, 1.0), (r, 1.1)]) {
-        eprintln!("two branches: {} on link {} ({}) at {:.3} s", e.event, e.link, e.link_name, e.t);
-        assert_eq!(e.link, body + 1, "{ev:?}");
+        eprintln!("two branches: {:?} on link {} ({}) at {:.3} s", e.kind, e.link + 1, e.link_name, e.t);
+        assert_eq!(e.link, body, "{ev:?}");
         assert!(e.t >= start && e.t < start + 0.005, "{ev:?}");
     }
 }
