@@ -1,9 +1,11 @@
 //! `resgen detect`: offline collision/fault detection on a logged run
 //! ([`resgen_runtime::detect`]), with optional residual traces (CSV) and a plot (SVG).
 
+mod plot;
+
 use std::path::Path;
 
-use plotters::prelude::*;
+pub use plot::plot;
 use resgen_runtime::detect::{Detection, Options, detect};
 use resgen_runtime::io::log::Log;
 use resgen_runtime::{Robot, RuntimeDynamics};
@@ -50,64 +52,4 @@ pub fn residuals_csv(det: &Detection) -> String {
         s.push('\n');
     }
     s
-}
-
-/// Plots every residual component with its ± threshold band and the detected events (SVG), like
-/// the papers' residual figures.
-pub fn plot(det: &Detection, robot: &Robot, path: &Path) -> Result<(), String> {
-    let n = det.thresholds.len().max(1);
-    let rows = n + usize::from(!det.trace.sigma.is_empty());
-    let height = (150 * rows).min(4000) as u32;
-    let root = SVGBackend::new(path, (900, height)).into_drawing_area();
-    let err = |e: &dyn std::fmt::Display| format!("{}: cannot draw the plot: {e}", path.display());
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let panels = root.split_evenly((rows, 1));
-    let (t0, t1) = (
-        det.trace.t.first().copied().unwrap_or(0.0),
-        det.trace.t.last().copied().unwrap_or(1.0).max(det.trace.t.first().copied().unwrap_or(0.0) + 1e-9),
-    );
-    for (i, panel) in panels.iter().enumerate() {
-        let (series, eps, label): (Vec<(f64, f64)>, Option<f64>, String) = if i < n {
-            let name = robot.joints().get(i).map(|j| j.name.as_str()).unwrap_or("");
-            (
-                det.trace.t.iter().zip(&det.trace.r).map(|(t, r)| (*t, r[i])).collect(),
-                det.thresholds.get(i).copied(),
-                format!("r{} ({name})", i + 1),
-            )
-        } else {
-            (
-                det.trace.t.iter().zip(&det.trace.sigma).map(|(t, s)| (*t, *s)).collect(),
-                det.energy_threshold,
-                "sigma (energy residual)".to_string(),
-            )
-        };
-        let peak = series.iter().map(|p| p.1.abs()).fold(eps.unwrap_or(0.0) * 1.2, f64::max).max(1e-9);
-        let mut chart = ChartBuilder::on(panel)
-            .margin(6)
-            .caption(&label, ("sans-serif", 14))
-            .x_label_area_size(22)
-            .y_label_area_size(50)
-            .build_cartesian_2d(t0..t1, -peak * 1.1..peak * 1.1)
-            .map_err(|e| err(&e))?;
-        let mut mesh = chart.configure_mesh();
-        mesh.light_line_style(WHITE);
-        if i + 1 == rows {
-            mesh.x_desc("t [s]");
-        }
-        mesh.draw().map_err(|e| err(&e))?;
-        if let Some(e) = eps {
-            for s in [e, -e] {
-                chart.draw_series(LineSeries::new([(t0, s), (t1, s)], RED.stroke_width(1))).map_err(|x| err(&x))?;
-            }
-        }
-        chart.draw_series(LineSeries::new(series, BLUE.stroke_width(1))).map_err(|e| err(&e))?;
-        for ev in &det.events {
-            let color = if ev.kind == resgen_runtime::detect::EventKind::End { GREEN } else { BLACK };
-            chart
-                .draw_series(LineSeries::new([(ev.t, -peak * 1.1), (ev.t, peak * 1.1)], color.stroke_width(1)))
-                .map_err(|e| err(&e))?;
-        }
-    }
-    root.present().map_err(|e| err(&e))?;
-    Ok(())
 }

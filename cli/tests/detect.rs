@@ -48,7 +48,30 @@ fn simulated_collision_is_detected_on_link_4() {
     let t = collisions[0]["t"].as_f64().unwrap();
     assert!((1.5..=1.503).contains(&t), "detected at {t}");
     assert_eq!(collisions[0]["residual"].as_array().unwrap().len(), 7);
-    assert!(std::fs::read_to_string(&plot).unwrap().contains("<svg"));
+    // The JSON contract's field order.
+    let first = String::from_utf8_lossy(&o.stdout).lines().next().unwrap_or_default().to_string();
+    assert!(
+        first.starts_with(r#"{"t":1.501,"event":"collision","link":4,"link_name":"panda_link4","residual":["#),
+        "{first}"
+    );
+    // The plot: units on both axes, a legend, no signed zero among the tick labels.
+    let svg = std::fs::read_to_string(&plot).unwrap();
+    assert!(svg.contains("<svg"));
+    for text in [
+        "t [s]",
+        "r₁ [N·m]",
+        "r₇ [N·m]",
+        "residual",
+        "threshold band ±ε",
+        "event onset",
+        "event end",
+        "collision, link 4",
+    ] {
+        assert!(svg.lines().any(|l| l.trim() == text), "no {text:?} in the plot");
+    }
+    assert!(
+        !svg.lines().any(|l| l.trim().starts_with("-0") && l.trim().trim_start_matches(['-', '0', '.']).is_empty())
+    );
     assert!(std::fs::read_to_string(&res).unwrap().starts_with("t,r1,"));
     assert!(std::fs::read_to_string(&truth).unwrap().starts_with("t,tau_ext1"));
     // Without velocities in the log, central differences are used and the result is the same link.
