@@ -16,6 +16,7 @@ use serde::Deserialize;
 
 use crate::error::Warning;
 use crate::model::{ChildOrder, Drive, JointKind, JointSpec, JointSpecKind, Limits, LinkSpec, RobotBuilder};
+use crate::parse::common::{default_name, homogeneous};
 use crate::spatial::{Inertia, Mat3, Real, Transform, Vec3, rot_x, rot_z};
 use crate::{ModelError, Robot};
 
@@ -197,26 +198,4 @@ pub fn description_from_str(text: &str, file: &str) -> Result<RobotBuilder, Mode
 /// As [`description_from_str`] and [`RobotBuilder::build`].
 pub fn from_str(text: &str, file: &str) -> Result<Robot, ModelError> {
     description_from_str(text, file)?.build()
-}
-
-fn default_name(file: &str) -> String {
-    std::path::Path::new(file).file_stem().and_then(|s| s.to_str()).unwrap_or("robot").to_string()
-}
-
-/// A 4×4 row-major homogeneous transform with an orthonormal rotation and last row `0 0 0 1`.
-pub(crate) fn homogeneous(file: &str, key: &str, m: &[[Real; 4]; 4]) -> Result<Transform, ModelError> {
-    if m.iter().flatten().any(|v| !v.is_finite()) {
-        return Err(ModelError::invalid(file, key, "the matrix has a non-finite entry", "give finite numbers"));
-    }
-    let t = Transform::from_homogeneous_rows(m);
-    let ortho = (t.rot * t.rot.transpose() - Mat3::identity()).abs().max();
-    if ortho > 1e-6 || t.rot.determinant() < 0.0 || m[3] != [0.0, 0.0, 0.0, 1.0] {
-        return Err(ModelError::invalid(
-            file,
-            key,
-            "the 4×4 matrix is not a rigid transform (rotation part not orthonormal with determinant +1, or last row not 0 0 0 1)",
-            "give a homogeneous transform, row-major",
-        ));
-    }
-    Ok(t)
 }

@@ -6,6 +6,7 @@
 //! | `.toml` | DH / modified-DH table (format of `DESIGN.md`) | [`dh`] |
 //! | `.par` | openSYMORO robot file | [`par`] |
 
+mod common;
 pub mod dh;
 pub mod par;
 pub mod urdf;

@@ -1,0 +1,215 @@
+//! Lowering a `.par` table to a [`RobotBuilder`]: the base placement and gravity, the
+//! Khalil–Kleinfinger frame transforms `T(ant(j) → j) = Rot(z,γ)·Trans(z,b)·Rot(x,α)·Trans(x,d)·
+//! Rot(z,θ)·Trans(z,r)` as joint origins, openSYMORO's inertial parameters as link inertias, the
+//! drive columns as [`Drive`]s, and the warnings on what was assumed or ignored.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use super::BASE_LINK;
+use super::read::Reader;
+use super::table::{BaseKeys, Table};
+use crate::ModelError;
+use crate::error::Warning;
+use crate::model::{ChildOrder, Drive, JointKind, JointSpec, JointSpecKind, LinkSpec, RobotBuilder};
+use crate::parse::common::homogeneous;
+use crate::spatial::{Inertia, Mat3, Real, Transform, Vec3, rot_x, rot_z};
+
+/// The description of robot `name` from its table; `params` are the `--param` values.
+///
+/// # Errors
+/// [`ModelError::Invalid`] for a moving base, a `Z` that is not a rigid transform, two joints
+/// with one name, and a massless link with first moments.
+pub(super) fn lower(
+    r: &mut Reader,
+    t: &Table,
+    name: String,
+    params: &BTreeMap<String, Real>,
+) -> Result<RobotBuilder, ModelError> {
+    let (world_x_root, gravity) = placement(r, &t.base)?;
+    let warnings = notes(r, t, params);
+    let names = joint_names(r, t)?;
+    let mut b = RobotBuilder::new(name, r.file);
+    b.order = ChildOrder::Declaration;
+    b.gravity = gravity;
+    b.world_x_root = world_x_root;
+    b.warnings = warnings;
+    links(r, t, &mut b)?;
+    joints(t, &names, &mut b);
+    Ok(b)
+}
+
+/// The transform world → frame 0 (`Z`) and the world gravity `R_Z · G` (openSYMORO's base
+/// acceleration is `VP0 − G` in frame 0, `compute_base_accel` in `pysymoro/nealgos.py`); the base
+/// must not move.
+fn placement(r: &Reader, base: &BaseKeys) -> Result<(Transform, Vec3), ModelError> {
+    for (key, v) in &base.motion {
+        if v.iter().any(|x| *x != 0.0) {
+            return Err(r.invalid(
+                format!("key {key}"),
+                format!("is {{{}, {}, {}}}: the base must be fixed (zero velocity and acceleration)", v[0], v[1], v[2]),
+                "set W0, WP0, V0 and VP0 to {0, 0, 0}; moving bases are not supported",
+            ));
+        }
+    }
+    let world_x_root = match &base.z {
+        Some(z) => {
+            let m = [
+                [z[0], z[1], z[2], z[3]],
+                [z[4], z[5], z[6], z[7]],
+                [z[8], z[9], z[10], z[11]],
+                [z[12], z[13], z[14], z[15]],
+            ];
+            homogeneous(r.file, "key Z", &m)?
+        }
+        None => Transform::identity(),
+    };
+    let g = base.gravity.as_ref().map_or(Vec3::new(0.0, 0.0, -9.81), |g| Vec3::new(g[0], g[1], g[2]));
+    Ok((world_x_root, world_x_root.rot * g))
+}
+
+/// The warnings of reading, then those on defaults, ignored keys, the declared structure and
+/// unused `--param` values.
+fn notes(r: &mut Reader, t: &Table, params: &BTreeMap<String, Real>) -> Vec<Warning> {
+    let mut warnings = std::mem::take(&mut r.warnings);
+    if t.base.gravity.is_none() {
+        warnings.push(Warning {
+            element: "key G".into(),
+            message: "not given; using gravity {0, 0, -9.81} m/s² in frame 0".into(),
+        });
+    }
+    if !r.absent.is_empty() {
+        warnings.push(Warning {
+            element: "robot".into(),
+            message: format!(
+                "keys {} not given: ant defaults to a chain (ant(j) = j-1), sigma to 0, mu to 1, every other value to 0",
+                r.absent.join(", ")
+            ),
+        });
+    }
+    if !t.inertial.wrench_notes.is_empty() {
+        warnings.push(Warning {
+            element: "keys FX FY FZ CX CY CZ".into(),
+            message: format!(
+                "external forces and moments ({}) are not part of the model and are ignored",
+                t.inertial.wrench_notes.join("; ")
+            ),
+        });
+    }
+    if t.sizes.structure == Some(0) {
+        let mut seen = BTreeSet::new();
+        if t.frames.ants.iter().any(|a| !seen.insert(*a)) {
+            warnings.push(Warning {
+                element: "key Type".into(),
+                message: "Type = 0 (simple chain), but ant branches: the robot is read as a tree".into(),
+            });
+        }
+    }
+    for name in params.keys() {
+        if !r.used_params.contains(name) {
+            warnings.push(Warning {
+                element: format!("--param {name}"),
+                message: "the file has no symbol of this name; the value is ignored".into(),
+            });
+        }
+    }
+    warnings
+}
+
+/// Joints are named after their variable (`th1`, `r3`), or `j<index>` when they have none.
+fn joint_names(r: &Reader, t: &Table) -> Result<Vec<String>, ModelError> {
+    let vars = &t.frames.vars;
+    let names: Vec<String> = vars
+        .iter()
+        .enumerate()
+        .map(|(j, v)| v.symbol.as_ref().map_or_else(|| format!("j{}", j + 1), |s| s.0.clone()))
+        .collect();
+    for j in 0..names.len() {
+        if let Some(k) = (0..j).find(|&k| names[k] == names[j]) {
+            return Err(r.invalid(
+                format!("frame {}", j + 1),
+                format!("its joint would be named `{}`, as the joint of frame {}", names[j], k + 1),
+                "give every joint its own variable symbol",
+            ));
+        }
+    }
+    Ok(names)
+}
+
+/// The root link `base` and `link<j>` for every frame. openSYMORO's `XX … ZZ` are the tensor
+/// `J = [[XX, XY, XZ], [XY, YY, YZ], [XZ, YZ, ZZ]]` about the frame origin (`put_inert_param` in
+/// `pysymoro/robot.py`), used as is in `N = J·ω̇ + ω × J·ω` (`compute_dynamic_wrench` in
+/// `pysymoro/nealgos.py`): the entries of [`Inertia::i_o`], with no change of sign.
+fn links(r: &Reader, t: &Table, b: &mut RobotBuilder) -> Result<(), ModelError> {
+    b.link(LinkSpec::new(BASE_LINK, Inertia::zero()));
+    let col = |key: &str, j: usize| t.inertial.col(key, j);
+    for j in 0..t.sizes.n {
+        let m = col("M", j);
+        let h = Vec3::new(col("MX", j), col("MY", j), col("MZ", j));
+        if m == 0.0 && h != Vec3::zeros() {
+            return Err(r.invalid(
+                format!("link {}", j + 1),
+                "MX, MY, MZ are not zero but the mass M is zero",
+                "give the mass, or zero first moments for a massless link",
+            ));
+        }
+        let (xx, xy, xz, yy, yz, zz) =
+            (col("XX", j), col("XY", j), col("XZ", j), col("YY", j), col("YZ", j), col("ZZ", j));
+        let i_o = Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
+        b.link(LinkSpec::new(format!("link{}", j + 1), Inertia { mass: m, h, i_o }));
+    }
+    Ok(())
+}
+
+/// One joint per frame, from `link<ant(j)>` (or `base`) to `link<j>`, in frame order.
+fn joints(t: &Table, names: &[String], b: &mut RobotBuilder) {
+    let f = &t.frames;
+    let tz = |v: Real| Transform::from_translation(Vec3::new(0.0, 0.0, v));
+    let tx = |v: Real| Transform::from_translation(Vec3::new(v, 0.0, 0.0));
+    let rz = |v: Real| Transform::from_rotation(rot_z(v));
+    let rx = |v: Real| Transform::from_rotation(rot_x(v));
+    for j in 0..t.sizes.n {
+        let (kind, th, rz_) = match f.sigma[j] {
+            0 => (JointSpecKind::Moving(JointKind::Revolute), f.vars[j].offset, f.r[j]),
+            1 => (JointSpecKind::Moving(JointKind::Prismatic), f.theta[j], f.vars[j].offset),
+            _ => (JointSpecKind::Fixed, f.theta[j], f.r[j]),
+        };
+        let parent = if f.ants[j] == 0 { BASE_LINK.to_string() } else { format!("link{}", f.ants[j]) };
+        let mut js = JointSpec::new(names[j].clone(), kind, parent, format!("link{}", j + 1));
+        // Rotation about z commutes with translation along z, so the joint motion Rot(z, q) or
+        // Trans(z, q) can be moved to the end of T(ant → j).
+        js.origin = rz(f.gamma[j])
+            .compose(&tz(f.b[j]))
+            .compose(&rx(f.alpha[j]))
+            .compose(&tx(f.d[j]))
+            .compose(&rz(th))
+            .compose(&tz(rz_));
+        js.axis = Vec3::z() * f.vars[j].symbol.as_ref().map_or(1.0, |s| s.1);
+        let (ia, fv, fs) = (t.inertial.col("IA", j), t.inertial.col("FV", j), t.inertial.col("FS", j));
+        if kind == JointSpecKind::Fixed {
+            if ia != 0.0 || fv != 0.0 || fs != 0.0 {
+                b.warnings.push(Warning {
+                    element: format!("link {}", j + 1),
+                    message: "IA, FV or FS given for a fixed frame (sigma = 2): ignored".into(),
+                });
+            }
+        } else {
+            js.drive = Drive {
+                viscous_friction: fv,
+                coulomb_friction: fs,
+                rotor_inertia: ia,
+                gear_ratio: 1.0,
+                actuated: f.mu[j] != 0,
+            };
+            if f.mu[j] == 0 {
+                b.warnings.push(Warning {
+                    element: format!("joint \"{}\"", names[j]),
+                    message: format!(
+                        "passive (mu = 0, frame {}): a degree of freedom without an actuator, its torque is always zero",
+                        j + 1
+                    ),
+                });
+            }
+        }
+        b.joint(js);
+    }
+}

@@ -1,0 +1,360 @@
+//! The robot's table as a `.par` file gives it: sizes and structure (`NL NJ NF Type is_floating
+//! is_mobile`), the Khalil–Kleinfinger columns of every frame (`ant sigma mu gamma b alpha d theta
+//! r`) with its joint variable, the inertial and drive columns of every link, and the base keys
+//! (`W0 WP0 V0 VP0 G Z`); then the check that every symbol other than a joint variable has a value.
+//!
+//! Only fixed-base open trees pass: closed loops (`Type = 2`, `NJ > NL`) and floating or mobile
+//! bases are rejected here with an explanation.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use super::MAX_LINKS;
+use super::eval::Affine;
+use super::read::{BASE_KEYS, DRIVE_KEYS, INERTIA_KEYS, JOINT_KEYS, Reader, WRENCH_KEYS, element};
+use super::syntax::Item;
+use crate::ModelError;
+use crate::error::Warning;
+use crate::spatial::Real;
+
+/// Everything the lowering needs, read and checked.
+pub(super) struct Table {
+    pub(super) sizes: Sizes,
+    pub(super) frames: Frames,
+    pub(super) inertial: Inertial,
+    pub(super) base: BaseKeys,
+}
+
+/// Reads the table out of the entries, in the order that decides which error is reported first:
+/// sizes, geometry, inertia and drive, base keys, then symbols without a value.
+///
+/// # Errors
+/// [`ModelError::Invalid`] naming the key (and 1-based index) at fault.
+pub(super) fn read(r: &mut Reader) -> Result<Table, ModelError> {
+    let sizes = sizes(r)?;
+    let frames = frames(r, sizes.n)?;
+    let inertial = inertial(r, sizes.n, sizes.nj)?;
+    let base = base(r)?;
+    values_given(r, &frames.vars)?;
+    Ok(Table { sizes, frames, inertial, base })
+}
+
+/// Number of frames and the declared structure.
+pub(super) struct Sizes {
+    /// `NL`, the number of links, joints and frames (equal for an open tree).
+    pub(super) n: usize,
+    /// `NJ`.
+    pub(super) nj: usize,
+    /// `Type`: 0 simple chain, 1 tree (when given).
+    pub(super) structure: Option<i64>,
+}
+
+fn sizes(r: &Reader) -> Result<Sizes, ModelError> {
+    let Some(nl) = r.scalar_int("NL")? else {
+        return Err(r.invalid(
+            "key NL",
+            "missing: the number of links is required",
+            "add a line `NL = <number of links>`",
+        ));
+    };
+    if r.scalar_int("Type")? == Some(2) {
+        return Err(r.invalid(
+            "key Type",
+            "closed-loop structures (Type = 2) are not supported",
+            "describe an open tree (Type 0 or 1): remove the cut joints and closing frames",
+        ));
+    }
+    let Some(nj) = r.scalar_int("NJ")? else {
+        return Err(r.invalid(
+            "key NJ",
+            "missing: the number of joints is required",
+            "add a line `NJ = <number of joints>`",
+        ));
+    };
+    if nl < 1 || nl > MAX_LINKS as i64 {
+        return Err(r.invalid("key NL", format!("NL = {nl} is out of range"), format!("give 1 ≤ NL ≤ {MAX_LINKS}")));
+    }
+    if nj != nl {
+        let why = if nj > nl {
+            "NJ > NL describes a closed-loop structure (cut joints), which is not supported"
+        } else {
+            "every link needs a joint"
+        };
+        return Err(r.invalid(
+            "key NJ",
+            format!("NJ = {nj} differs from NL = {nl}: {why}"),
+            "describe an open tree, with NJ = NL",
+        ));
+    }
+    if let Some(nf) = r.scalar_int("NF")?.filter(|nf| *nf != 2 * nj - nl) {
+        return Err(r.invalid(
+            "key NF",
+            format!("NF = {nf}, but NF = 2·NJ − NL = {}", 2 * nj - nl),
+            format!("set NF = {}", 2 * nj - nl),
+        ));
+    }
+    let structure = r.scalar_int("Type")?;
+    if let Some(t) = structure.filter(|t| !(0..=1).contains(t)) {
+        return Err(r.invalid("key Type", format!("Type = {t} is unknown"), "use 0 (simple chain) or 1 (tree)"));
+    }
+    for key in ["is_floating", "is_mobile"] {
+        if r.scalar_bool(key)? {
+            return Err(r.invalid(
+                format!("key {key}"),
+                "a floating or mobile base is not supported: resgen models fixed-base robots only",
+                format!("set {key} = 0 (frame 0 is then fixed in the world, placed by Z)"),
+            ));
+        }
+    }
+    Ok(Sizes { n: nl as usize, nj: nj as usize, structure })
+}
+
+/// The geometric parameters of every frame `j` (index `j − 1`).
+pub(super) struct Frames {
+    /// Antecedent frame, `< j` (0 = the base).
+    pub(super) ants: Vec<usize>,
+    /// 0 revolute, 1 prismatic, 2 fixed.
+    pub(super) sigma: Vec<i64>,
+    /// 1 actuated, 0 passive.
+    pub(super) mu: Vec<i64>,
+    pub(super) gamma: Vec<Real>,
+    pub(super) b: Vec<Real>,
+    pub(super) alpha: Vec<Real>,
+    pub(super) d: Vec<Real>,
+    /// θ where it is a constant (prismatic and fixed frames; 0 for revolute ones, see `vars`).
+    pub(super) theta: Vec<Real>,
+    /// `r` where it is a constant (revolute and fixed frames; 0 for prismatic ones, see `vars`).
+    pub(super) r: Vec<Real>,
+    /// What the joint slot holds.
+    pub(super) vars: Vec<JointVar>,
+}
+
+/// Joint variable read from the joint slot (θ of a revolute, `r` of a prismatic joint).
+pub(super) struct JointVar {
+    /// Value of the slot at `q = 0`.
+    pub(super) offset: Real,
+    /// The variable's symbol and its coefficient (±1), if any.
+    pub(super) symbol: Option<(String, Real)>,
+}
+
+fn frames(r: &mut Reader, n: usize) -> Result<Frames, ModelError> {
+    let ants = antecedents(r, n)?;
+    let sigma = r.small_ints("sigma", n, &[0, 1, 2], 0, "joint type (0 revolute, 1 prismatic, 2 fixed)")?;
+    let mu = r.small_ints("mu", n, &[0, 1], 1, "actuation flag (1 actuated, 0 passive)")?;
+    let gamma = r.numbers("gamma", n, "NF", 0.0)?;
+    let b = r.numbers("b", n, "NF", 0.0)?;
+    let alpha = r.numbers("alpha", n, "NF", 0.0)?;
+    let d = r.numbers("d", n, "NF", 0.0)?;
+    let Slots { theta, r: rr, vars } = joint_slots(r, &sigma)?;
+    Ok(Frames { ants, sigma, mu, gamma, b, alpha, d, theta, r: rr, vars })
+}
+
+/// `ant`, checked so that frames are numbered after their antecedent; a chain when absent.
+fn antecedents(r: &mut Reader, n: usize) -> Result<Vec<usize>, ModelError> {
+    let Some(e) = r.list("ant", n, "NF")?.cloned() else {
+        r.absent.push("ant");
+        return Ok((0..n).collect());
+    };
+    let mut v = Vec::with_capacity(n);
+    for (i, it) in e.items.iter().enumerate() {
+        let a = r.integer(&e.key, i + 1, it)?;
+        if a < 0 || a > i as i64 {
+            return Err(r.invalid(
+                element(&e.key, i + 1),
+                format!("antecedent {a} of frame {} is not a frame numbered before it", i + 1),
+                format!("give a value in 0..={i} (0 = base): frames are numbered so that ant(j) < j"),
+            ));
+        }
+        v.push(a as usize);
+    }
+    Ok(v)
+}
+
+/// `theta` and `r`: per frame, the joint slot (θ of a revolute, `r` of a prismatic joint) gives
+/// the joint variable, the other one is a constant; both are constants for a fixed frame.
+fn joint_slots(r: &mut Reader, sigma: &[i64]) -> Result<Slots, ModelError> {
+    let n = sigma.len();
+    let theta_e = r.list("theta", n, "NF")?.cloned();
+    let r_e = r.list("r", n, "NF")?.cloned();
+    if theta_e.is_none() {
+        r.absent.push("theta");
+    }
+    if r_e.is_none() {
+        r.absent.push("r");
+    }
+    let constant_item = Item { val: Affine::constant(0.0), line: 0, text: "0".into(), params_used: Vec::new() };
+    let mut theta = vec![0.0; n];
+    let mut rr = vec![0.0; n];
+    let mut vars: Vec<JointVar> = Vec::with_capacity(n);
+    for j in 0..n {
+        let th_item = theta_e.as_ref().map_or(&constant_item, |e| &e.items[j]);
+        let r_item = r_e.as_ref().map_or(&constant_item, |e| &e.items[j]);
+        let th_key = theta_e.as_ref().map_or("theta", |e| e.key.as_str()).to_string();
+        let r_key = r_e.as_ref().map_or("r", |e| e.key.as_str()).to_string();
+        let (slot_key, slot_item) = match sigma[j] {
+            0 => {
+                rr[j] = r.number(&r_key, j + 1, r_item);
+                (th_key, th_item)
+            }
+            1 => {
+                theta[j] = r.number(&th_key, j + 1, th_item);
+                (r_key, r_item)
+            }
+            _ => {
+                theta[j] = r.number(&th_key, j + 1, th_item);
+                rr[j] = r.number(&r_key, j + 1, r_item);
+                vars.push(JointVar { offset: 0.0, symbol: None });
+                continue;
+            }
+        };
+        let var = joint_var(r.file, &slot_key, j + 1, slot_item)?;
+        if var.symbol.is_none() && !slot_item.params_used.is_empty() {
+            r.warnings.push(Warning {
+                element: element(&slot_key, j + 1),
+                message: format!(
+                    "--param {} gives the joint slot a value: frame {} is still a moving joint (named j{}) with that offset; use --lock to fix a joint",
+                    slot_item.params_used.join(", --param "),
+                    j + 1,
+                    j + 1
+                ),
+            });
+        }
+        vars.push(var);
+    }
+    Ok(Slots { theta, r: rr, vars })
+}
+
+/// `theta`, `r` and the joint variables, as in [`Frames`].
+struct Slots {
+    theta: Vec<Real>,
+    r: Vec<Real>,
+    vars: Vec<JointVar>,
+}
+
+/// The joint slot's value: a constant offset plus at most the joint variable with coefficient ±1.
+fn joint_var(file: &str, key: &str, index: usize, item: &Item) -> Result<JointVar, ModelError> {
+    let v = &item.val;
+    match v.terms.as_slice() {
+        [] => Ok(JointVar { offset: v.c, symbol: None }),
+        [(s, k)] if *k == 1.0 || *k == -1.0 => Ok(JointVar { offset: v.c, symbol: Some((s.clone(), *k)) }),
+        [(s, k)] => Err(ModelError::invalid(
+            file,
+            element(key, index),
+            format!("in `{}` the joint variable `{s}` has coefficient {k}; only 1 or -1 is supported", item.text),
+            "write the joint variable alone plus a constant offset (e.g. th2 + pi/2); joint couplings are not supported",
+        )),
+        terms => {
+            let names: Vec<String> = terms.iter().map(|t| format!("`{}`", t.0)).collect();
+            let params: Vec<String> = terms.iter().skip(1).map(|t| format!("--param {}=VALUE", t.0)).collect();
+            Err(ModelError::invalid(
+                file,
+                element(key, index),
+                format!(
+                    "`{}` has several symbols without a value ({}): only the joint variable may stay symbolic",
+                    item.text,
+                    names.join(", ")
+                ),
+                format!("give the others values, e.g. {}", params.join(" ")),
+            ))
+        }
+    }
+}
+
+/// The inertial and drive columns of every link, and the external wrenches that are ignored.
+pub(super) struct Inertial {
+    /// `XX … M`, `IA FV FS` by key, one value per link (0 when the key is absent).
+    columns: BTreeMap<&'static str, Vec<Real>>,
+    /// `KEY = value at index i` for every non-zero external force or moment.
+    pub(super) wrench_notes: Vec<String>,
+}
+
+impl Inertial {
+    /// The value of `key` for link `j + 1`.
+    pub(super) fn col(&self, key: &str, j: usize) -> Real {
+        self.columns.get(key).map_or(0.0, |v| v[j])
+    }
+}
+
+fn inertial(r: &mut Reader, n: usize, nj: usize) -> Result<Inertial, ModelError> {
+    let mut columns: BTreeMap<&str, Vec<Real>> = BTreeMap::new();
+    for key in INERTIA_KEYS.iter().chain(&DRIVE_KEYS) {
+        let v = r.numbers(key, n, "NL", 0.0)?;
+        columns.insert(*key, v);
+    }
+    let mut wrench_notes = Vec::new();
+    for key in WRENCH_KEYS {
+        if let Some(e) = r.list(key, n, "NL")? {
+            for (i, it) in e.items.iter().enumerate() {
+                if it.val.c != 0.0 || !it.val.is_constant() {
+                    wrench_notes.push(format!("{} = {} at index {}", e.key, it.text, i + 1));
+                }
+            }
+        }
+    }
+    for key in JOINT_KEYS {
+        r.list(key, nj, "NJ")?;
+    }
+    Ok(Inertial { columns, wrench_notes })
+}
+
+/// The base keys that were given.
+pub(super) struct BaseKeys {
+    /// `W0 WP0 V0 VP0` (3 values each).
+    pub(super) motion: Vec<(&'static str, Vec<Real>)>,
+    /// `G`, the gravity acceleration in frame 0.
+    pub(super) gravity: Option<Vec<Real>>,
+    /// `Z`, the 4×4 transform world → frame 0, row by row.
+    pub(super) z: Option<Vec<Real>>,
+}
+
+fn base(r: &mut Reader) -> Result<BaseKeys, ModelError> {
+    let mut motion = Vec::new();
+    for key in BASE_KEYS {
+        if r.entries.contains_key(key) {
+            let v = r.numbers(key, 3, ", {x, y, z}", 0.0)?;
+            motion.push((key, v));
+        }
+    }
+    let gravity = if r.entries.contains_key("G") { Some(r.numbers("G", 3, ", {GX, GY, GZ}", 0.0)?) } else { None };
+    let z =
+        if r.entries.contains_key("Z") { Some(r.numbers("Z", 16, ": the 4×4 matrix row by row", 0.0)?) } else { None };
+    Ok(BaseKeys { motion, gravity, z })
+}
+
+/// Every symbol met outside a joint slot must have a value: a joint variable used elsewhere, or
+/// symbols without a `--param`, are reported at their first use (all missing names together).
+fn values_given(r: &mut Reader, vars: &[JointVar]) -> Result<(), ModelError> {
+    let joint_symbols: BTreeMap<String, usize> =
+        vars.iter().enumerate().filter_map(|(j, v)| v.symbol.as_ref().map(|s| (s.0.clone(), j + 1))).collect();
+    r.missing.sort_by_key(|m| m.line);
+    if let Some(m) = r.missing.iter().find(|m| joint_symbols.contains_key(&m.symbol)) {
+        let frame = joint_symbols.get(&m.symbol).copied().unwrap_or(0);
+        return Err(r.invalid(
+            element(&m.key, m.index),
+            format!(
+                "`{}` is the joint variable of frame {frame}; a joint variable may appear only in its own joint's theta (revolute) or r (prismatic)",
+                m.symbol
+            ),
+            "replace it by a number (or rename the parameter)",
+        ));
+    }
+    let Some(first) = r.missing.first() else { return Ok(()) };
+    let mut seen = BTreeSet::new();
+    let names: Vec<&str> = r.missing.iter().map(|m| m.symbol.as_str()).filter(|s| seen.insert(*s)).collect();
+    let problem = if names.len() == 1 {
+        format!("symbol `{}` has no value", first.symbol)
+    } else {
+        let others: Vec<String> = r
+            .missing
+            .iter()
+            .filter(|m| m.symbol != first.symbol)
+            .map(|m| format!("`{}` (key {}, index {})", m.symbol, m.key, m.index))
+            .collect();
+        format!("symbol `{}` has no value (nor do {})", first.symbol, others.join(", "))
+    };
+    let flags: Vec<String> = names.iter().map(|s| format!("--param {s}=VALUE")).collect();
+    Err(r.invalid(
+        element(&first.key, first.index),
+        problem,
+        format!("give {} with {}", if names.len() == 1 { "it a value" } else { "them values" }, flags.join(" ")),
+    ))
+}
