@@ -71,6 +71,48 @@ struct Row {
     actuated: Option<bool>,
 }
 
+impl Row {
+    /// Every number of the row is finite.
+    fn is_finite(&self) -> bool {
+        let nums = [self.a, self.alpha, self.d, self.theta, self.offset];
+        nums.iter().chain(self.com.iter()).chain(self.inertia.iter()).all(|v| v.is_finite())
+            && self.mass.is_none_or(|m| m.is_finite())
+    }
+
+    /// `(pre, post)`: the previous DH frame → the joint (body) frame, and the body frame → DH frame
+    /// `i` (the identity in the modified convention, whose body frame is the DH frame).
+    fn transforms(&self, convention: Convention, kind: JointKind) -> (Transform, Transform) {
+        let (th, dd) = match kind {
+            JointKind::Prismatic => (self.theta, self.d + self.offset),
+            _ => (self.theta + self.offset, self.d),
+        };
+        let tz = |d: Real| Transform::from_translation(Vec3::new(0.0, 0.0, d));
+        let tx = |a: Real| Transform::from_translation(Vec3::new(a, 0.0, 0.0));
+        let rz = |t: Real| Transform::from_rotation(rot_z(t));
+        let rx = |t: Real| Transform::from_rotation(rot_x(t));
+        match convention {
+            Convention::Standard => match kind {
+                JointKind::Prismatic => (rz(th).compose(&tz(dd)), tx(self.a).compose(&rx(self.alpha))),
+                _ => (rz(th), tz(dd).compose(&tx(self.a)).compose(&rx(self.alpha))),
+            },
+            Convention::Modified => {
+                (rx(self.alpha).compose(&tx(self.a)).compose(&rz(th)).compose(&tz(dd)), Transform::identity())
+            }
+        }
+    }
+
+    /// The drive; defaults: no friction, no rotor inertia, gear ratio 1, actuated.
+    fn drive(&self) -> Drive {
+        Drive {
+            viscous_friction: self.viscous_friction.unwrap_or(0.0),
+            coulomb_friction: self.coulomb_friction.unwrap_or(0.0),
+            rotor_inertia: self.rotor_inertia.unwrap_or(0.0),
+            gear_ratio: self.gear_ratio.unwrap_or(1.0),
+            actuated: self.actuated.unwrap_or(true),
+        }
+    }
+}
+
 /// Name of the root link of a DH robot.
 pub const BASE_LINK: &str = "base";
 
@@ -109,10 +151,7 @@ pub fn description_from_str(text: &str, file: &str) -> Result<RobotBuilder, Mode
     for (i, row) in table.link.iter().enumerate() {
         let element = format!("[[link]] {}", i + 1);
         let name = row.name.clone().unwrap_or_else(|| format!("link{}", i + 1));
-        let nums = [row.a, row.alpha, row.d, row.theta, row.offset];
-        if nums.iter().chain(row.com.iter()).chain(row.inertia.iter()).any(|v| !v.is_finite())
-            || row.mass.is_some_and(|m| !m.is_finite())
-        {
+        if !row.is_finite() {
             return Err(ModelError::invalid(
                 file,
                 format!("{element} (\"{name}\")"),
@@ -124,24 +163,7 @@ pub fn description_from_str(text: &str, file: &str) -> Result<RobotBuilder, Mode
             RowJoint::Revolute => JointKind::Revolute,
             RowJoint::Prismatic => JointKind::Prismatic,
         };
-        let (th, dd) = match kind {
-            JointKind::Prismatic => (row.theta, row.d + row.offset),
-            _ => (row.theta + row.offset, row.d),
-        };
-        let tz = |d: Real| Transform::from_translation(Vec3::new(0.0, 0.0, d));
-        let tx = |a: Real| Transform::from_translation(Vec3::new(a, 0.0, 0.0));
-        let rz = |t: Real| Transform::from_rotation(rot_z(t));
-        let rx = |t: Real| Transform::from_rotation(rot_x(t));
-        // pre: previous DH frame → joint (body) frame; post: body frame → DH frame i.
-        let (pre, post) = match table.convention {
-            Convention::Standard => match kind {
-                JointKind::Prismatic => (rz(th).compose(&tz(dd)), tx(row.a).compose(&rx(row.alpha))),
-                _ => (rz(th), tz(dd).compose(&tx(row.a)).compose(&rx(row.alpha))),
-            },
-            Convention::Modified => {
-                (rx(row.alpha).compose(&tx(row.a)).compose(&rz(th)).compose(&tz(dd)), Transform::identity())
-            }
-        };
+        let (pre, post) = row.transforms(table.convention, kind);
         let com = Vec3::from(row.com);
         let [ixx, iyy, izz, ixy, ixz, iyz] = row.inertia;
         let i_com = Mat3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
@@ -153,20 +175,13 @@ pub fn description_from_str(text: &str, file: &str) -> Result<RobotBuilder, Mode
             0.0
         });
         let limits = row.limits.map(|[lower, upper]| Limits { lower, upper, velocity: None, effort: None });
-        let drive = Drive {
-            viscous_friction: row.viscous_friction.unwrap_or(0.0),
-            coulomb_friction: row.coulomb_friction.unwrap_or(0.0),
-            rotor_inertia: row.rotor_inertia.unwrap_or(0.0),
-            gear_ratio: row.gear_ratio.unwrap_or(1.0),
-            actuated: row.actuated.unwrap_or(true),
-        };
         let moving_child =
             if table.convention == Convention::Standard { format!("{name}__joint_frame") } else { name.clone() };
         let mut j =
             JointSpec::new(format!("q{}", i + 1), JointSpecKind::Moving(kind), parent.clone(), moving_child.clone());
         j.origin = post_prev.compose(&pre);
         j.limits = limits;
-        j.drive = drive;
+        j.drive = row.drive();
         b.joint(j);
         let link = LinkSpec::new(name.clone(), Inertia::from_com(mass, &com, &i_com));
         if table.convention == Convention::Standard {
