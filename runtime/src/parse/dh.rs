@@ -8,8 +8,9 @@
 //! `α_{i−1}` and `a_{i−1}` in its `alpha` and `a` fields, and joint `i` moves about `z_i`.
 //! Revolute: `θ_i = theta + offset + q_i`; prismatic: `d_i = d + offset + q_i`, `θ_i = theta`.
 //!
-//! Row `i` (1-based) becomes a moving joint `q<i>` and an addressable frame `name` (default `link<i>`) at DH frame `i`; the base frame is the root link `base`, and an optional
-//! `tool` transform adds a frame `tool` on the last link. Beyond the keys of `DESIGN.md`, a row may say
+//! Row `i` (1-based) becomes a moving joint `q<i>` and an addressable frame `name` (default
+//! `link<i>`) at DH frame `i`; the base frame is the root link `base`, and an optional `tool`
+//! transform adds a frame `tool` on the last link. Beyond the keys of `DESIGN.md`, a row may say
 //! `actuated = false` for a passive joint.
 
 use serde::Deserialize;

@@ -4,11 +4,12 @@
 //!
 //! The text is read twice:
 //!
-//! 1. a [`roxmltree`] pass (`outline`, with the element readers of `xml`) checks that the file is well-formed XML with a `<robot>` root, checks
-//!    the structure of every `<link>` and `<joint>` and every number resgen reads (with the line of
-//!    the element at fault), and records what `urdf-rs` hides: whether `<inertial>`, `<axis>` and
-//!    `<limit>` are present and which `<limit>` attributes are given;
-//! 2. [`urdf_rs::read_from_string`] gives the data, which `convert` maps as below.
+//! 1. a [`roxmltree`] pass (module `outline`, with the element readers of `xml`) checks that the
+//!    file is well-formed XML with a `<robot>` root, checks the structure of every `<link>` and
+//!    `<joint>` and every number resgen reads (with the line of the element at fault), and records
+//!    what `urdf-rs` hides: whether `<inertial>`, `<axis>` and `<limit>` are present and which
+//!    `<limit>` attributes are given;
+//! 2. [`urdf_rs::read_from_string`] gives the data, which module `convert` maps as below.
 //!
 //! Mapping into a [`RobotBuilder`]:
 //!
@@ -36,6 +37,11 @@
 //! URDF 1.1 `quat_xyzw` origins and URDF 1.2 limit defaults are handled by `urdf-rs`. Names are
 //! kept verbatim. The tree itself (duplicate names, missing links, loops, roots, inertia validity)
 //! is checked by [`RobotBuilder::build`].
+//!
+//! [`Collision`]: crate::model::Collision
+//! [`Limits`]: crate::model::Limits
+//! [`Drive::viscous_friction`]: crate::model::Drive::viscous_friction
+//! [`Drive::coulomb_friction`]: crate::model::Drive::coulomb_friction
 
 mod convert;
 mod outline;
