@@ -241,36 +241,40 @@ mod tests {
     use crate::parse::par::lex::lex;
     use crate::parse::par::syntax::statements;
 
-    /// The value of `v = <text>`, or the error message.
-    fn value(text: &str, params: &[(&str, Real)]) -> Result<Affine, String> {
+    /// The value of `v = <text>`.
+    fn value(text: &str, params: &[(&str, Real)]) -> Result<Affine, ModelError> {
         let params: BTreeMap<String, Real> = params.iter().map(|(k, v)| (k.to_string(), *v)).collect();
         let source = format!("v = {text}");
-        let lexed = lex(&source, "t.par").map_err(|e| e.to_string())?;
-        let entries = statements(&source, "t.par", &lexed.tokens, &params).map_err(|e| e.to_string())?;
+        let lexed = lex(&source, "t.par")?;
+        let entries = statements(&source, "t.par", &lexed.tokens, &params)?;
         Ok(entries[0].items[0].val.clone())
+    }
+
+    /// The error message for `v = <text>` (empty when it reads).
+    fn error(text: &str) -> String {
+        value(text, &[]).err().map(|e| e.to_string()).unwrap_or_default()
     }
 
     #[test]
     fn constants_fold() {
-        assert_eq!(value("2*(1 + 3)^2/4 - -1", &[]), Ok(Affine::constant(9.0)));
-        assert_eq!(value("atan2(1, 0) - pi/2", &[]), Ok(Affine::constant(0.0)));
-        assert_eq!(value("2*D3", &[("D3", 0.25)]), Ok(Affine::constant(0.5)));
+        assert_eq!(value("2*(1 + 3)^2/4 - -1", &[]).ok(), Some(Affine::constant(9.0)));
+        assert_eq!(value("atan2(1, 0) - pi/2", &[]).ok(), Some(Affine::constant(0.0)));
+        assert_eq!(value("2*D3", &[("D3", 0.25)]).ok(), Some(Affine::constant(0.5)));
     }
 
     #[test]
     fn symbols_stay_affine() {
-        let v = value("-th2 + pi/2 + 2*th2", &[]);
-        assert_eq!(v, Ok(Affine { c: std::f64::consts::FRAC_PI_2, terms: vec![("th2".into(), 1.0)] }));
-        assert_eq!(value("th2 - th2", &[]), Ok(Affine::constant(0.0)));
+        let v = value("-th2 + pi/2 + 2*th2", &[]).ok();
+        assert_eq!(v, Some(Affine { c: std::f64::consts::FRAC_PI_2, terms: vec![("th2".into(), 1.0)] }));
+        assert_eq!(value("th2 - th2", &[]).ok(), Some(Affine::constant(0.0)));
     }
 
     #[test]
     fn nonlinear_values_are_errors() {
-        let e = value("a*b", &[]).err().unwrap_or_default();
+        let e = error("a*b");
         assert!(e.contains("key v: the value multiplies symbols (`a`, `b`) that have no number"), "{e}");
-        let e = value("1/0", &[]).err().unwrap_or_default();
-        assert_eq!(e, "t.par: key v: division by zero; correct the value");
-        let e = value("sinh(1)", &[]).err().unwrap_or_default();
+        assert_eq!(error("1/0"), "t.par: key v: division by zero; correct the value");
+        let e = error("sinh(1)");
         assert!(e.contains("unknown function `sinh`"), "{e}");
     }
 }

@@ -58,16 +58,16 @@ pub(super) fn statements(
 
 /// A recursive-descent parser over the tokens of one file.
 pub(super) struct Parser<'a> {
-    pub(super) text: &'a str,
-    pub(super) file: &'a str,
-    pub(super) toks: &'a [Token],
+    text: &'a str,
+    file: &'a str,
+    toks: &'a [Token],
     pub(super) pos: usize,
     pub(super) params: &'a BTreeMap<String, Real>,
     /// Parameters substituted in the current item.
     pub(super) item_params: Vec<String>,
     /// Key and index of the value being read, for messages.
-    pub(super) key: String,
-    pub(super) index: usize,
+    key: String,
+    index: usize,
     /// Line of the `{` of the list being read, if any (newlines are skipped inside lists).
     pub(super) list_line: Option<usize>,
 }
