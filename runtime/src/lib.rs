@@ -20,6 +20,7 @@ pub mod io;
 pub mod model;
 pub mod observers;
 pub mod parse;
+pub mod rng;
 pub mod sample_models;
 pub mod sim;
 pub mod spatial;

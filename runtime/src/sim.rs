@@ -13,7 +13,7 @@ use nalgebra::{DMatrix, DVector};
 use crate::algorithms::{Data, crba, fk, jacobian, rnea};
 use crate::dynamics::{Dynamics, RuntimeDynamics};
 use crate::model::RobotBuilder;
-use crate::sample_models::SplitMix64;
+use crate::rng::SplitMix64;
 use crate::spatial::{Force, Inertia, Real, Vec3};
 use crate::{ModelError, Robot};
 

@@ -17,8 +17,9 @@
 
 use nalgebra::{DMatrix, Matrix6, Vector6};
 
-use super::{Data, DimensionError, check_len, fk, motion_subspace};
+use super::{Data, fk, motion_subspace};
 use crate::Robot;
+use crate::dynamics::{DimensionError, check_len};
 use crate::spatial::{Motion, Real, skew};
 
 /// The 6×6 matrix of `v ↦ v ×* f` (the operator `f ×̄*`), which is skew-symmetric.

@@ -6,8 +6,9 @@
 
 use nalgebra::DMatrix;
 
-use super::{Data, DimensionError, check_len, fk, motion_subspace};
+use super::{Data, fk, motion_subspace};
 use crate::Robot;
+use crate::dynamics::{DimensionError, check_len};
 use crate::spatial::Real;
 
 /// Joint-space inertia matrix `M(q)` (`n × n`, symmetric positive definite for a well-posed

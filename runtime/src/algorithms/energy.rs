@@ -7,8 +7,9 @@
 //! are excluded (Pinocchio's `computePotentialEnergy` convention).
 
 use super::rnea::{Gravity, forward_pass};
-use super::{Data, DimensionError, check_len, fk};
+use super::{Data, fk};
 use crate::Robot;
+use crate::dynamics::{DimensionError, check_len};
 use crate::spatial::Real;
 
 /// Kinetic energy `T(q, q̇) = ½ q̇ᵀ M(q) q̇` (J), computed from body velocities.

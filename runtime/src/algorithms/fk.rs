@@ -3,8 +3,9 @@
 //! Source: Featherstone, RBDA (2008) §4.1, the outward recursion
 //! `world_x_i = world_x_parent(i) · parent_x_i(q_i)`, with `parent_x_i(q) = placement_i · motion_i(q)`.
 
-use super::{Data, DimensionError, check_len};
+use super::Data;
 use crate::Robot;
+use crate::dynamics::{DimensionError, check_len};
 use crate::spatial::{Real, Transform};
 
 /// Computes `data.parent_x_body` and `data.world_x_body` for joint positions `q` (length `n`).

@@ -8,8 +8,9 @@
 
 use nalgebra::DMatrix;
 
-use super::{Data, DimensionError, check_len, fk};
+use super::{Data, fk};
 use crate::Robot;
+use crate::dynamics::{DimensionError, check_len};
 use crate::spatial::{Real, Vec3};
 
 /// Writes into `out` (`6 × n`) the Jacobian of the world point `p_world` rigidly attached to

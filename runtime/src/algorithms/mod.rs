@@ -20,23 +20,11 @@ use nalgebra::{DMatrix, DVector, Matrix6};
 use crate::Robot;
 use crate::spatial::{Force, Inertia, Motion, Real, Transform};
 
-/// A slice argument of the wrong length.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error(
-    "argument `{input}` has length {got}, expected {expected} (the robot's number of degrees of freedom or bodies)"
-)]
-pub struct DimensionError {
-    /// The argument.
-    pub input: &'static str,
-    /// Required length.
-    pub expected: usize,
-    /// Given length.
-    pub got: usize,
-}
-
-pub(crate) fn check_len(input: &'static str, got: usize, expected: usize) -> Result<(), DimensionError> {
-    if got == expected { Ok(()) } else { Err(DimensionError { input, expected, got }) }
-}
+/// The interface's dimension error, re-exported from [`crate::dynamics`] (its home): generated crates
+/// import it by this path, `resgen_runtime::algorithms::DimensionError`.
+pub use crate::dynamics::DimensionError;
+// The observers' modules check lengths through this path.
+pub(crate) use crate::dynamics::check_len;
 
 /// Preallocated work buffers and results for the algorithms of one robot.
 #[derive(Clone, Debug)]

@@ -8,8 +8,9 @@
 
 use nalgebra::DVector;
 
-use super::{Data, DimensionError, check_len, fk, motion_subspace};
+use super::{Data, fk, motion_subspace};
 use crate::Robot;
+use crate::dynamics::{DimensionError, check_len};
 use crate::spatial::{Force, Motion, Real, Vec3};
 
 /// How gravity enters a recursion.

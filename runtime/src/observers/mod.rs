@@ -25,7 +25,7 @@ pub mod threshold;
 pub mod velocity;
 pub mod velocity_threshold;
 
-use crate::algorithms::DimensionError;
+use crate::dynamics::{DimensionError, NonFinite};
 use crate::spatial::Real;
 
 /// Why an observer step was refused (the state is unchanged).
@@ -47,11 +47,16 @@ pub enum ObserverError {
     },
 }
 
-pub(crate) fn check_finite(input: &'static str, x: &[Real]) -> Result<(), ObserverError> {
-    match x.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(ObserverError::NonFinite { input, index }),
-        None => Ok(()),
+impl From<NonFinite> for ObserverError {
+    fn from(e: NonFinite) -> Self {
+        ObserverError::NonFinite { input: e.input, index: e.index }
     }
+}
+
+/// [`dynamics::check_finite`](crate::dynamics::check_finite) with the observers' error type.
+#[inline]
+pub(crate) fn check_finite(input: &'static str, x: &[Real]) -> Result<(), ObserverError> {
+    Ok(crate::dynamics::check_finite(input, x)?)
 }
 
 /// Joint friction model subtracted from the motor torque: `τ_f = F_v q̇ + F_c sgn(q̇)`, with

@@ -41,7 +41,7 @@ use super::{ObserverError, check_finite};
 use crate::algorithms::check_len;
 use crate::dynamics::{Dynamics, check_body};
 use crate::model::Collision;
-use crate::sample_models::SplitMix64;
+use crate::rng::SplitMix64;
 use crate::spatial::{Real, Vec3};
 
 /// Maximum number of edges of the polyhedral friction cone.

@@ -82,8 +82,8 @@ use super::{Friction, ObserverError, check_finite};
 use crate::Robot;
 use crate::algorithms::check_len;
 use crate::dynamics::Dynamics;
-use crate::sample_models::{SplitMix64, random_state};
 use crate::spatial::Real;
+use crate::{rng::SplitMix64, sample_models::random_state};
 
 /// Time integration of the observer over one (sub)step (see the [module docs](self)).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -1,97 +1,13 @@
-//! The dynamics interface the observers are written against, implemented by the numeric runtime
-//! ([`RuntimeDynamics`]) and by every generated crate, so an observer runs on either.
-//!
-//! Conventions: `n = dof()`; `M(q) q̈ + S(q, q̇) q̇ + g(q) = τ` with `S` in Christoffel form
-//! (`Ṁ = S + Sᵀ`); `β(q, q̇) = g(q) − Sᵀ(q, q̇) q̇`; `p = M(q) q̇`. Jacobians are `6 × n`, rows
-//! `[v; ω]` in world axes. Outputs are written into caller-provided buffers of the right size,
-//! so no call allocates.
+//! [`RuntimeDynamics`]: the [`Dynamics`] interface computed by the numeric runtime's recursive
+//! algorithms ([`crate::algorithms`]).
 
 use nalgebra::{DMatrix, DVector};
 
+use super::check::{check_body, check_len, check_matrix, check_vector};
+use super::{DimensionError, Dynamics};
 use crate::Robot;
-use crate::algorithms::{Data, DimensionError, check_len, coriolis, crba, energy, fk, jacobian, rnea};
+use crate::algorithms::{Data, coriolis, crba, energy, fk, jacobian, rnea};
 use crate::spatial::{Real, Transform, Vec3};
-
-/// Rigid-body dynamics of one robot (see the [module docs](self)).
-///
-/// Every method checks the lengths of its arguments and returns a [`DimensionError`] on a mismatch.
-pub trait Dynamics {
-    /// Number of degrees of freedom `n`.
-    fn dof(&self) -> usize;
-
-    /// Joint-space inertia matrix `M(q)` into `m` (`n × n`).
-    fn mass_matrix(&mut self, q: &[Real], m: &mut DMatrix<Real>) -> Result<(), DimensionError>;
-
-    /// Christoffel-form Coriolis matrix `S(q, q̇)` into `s` (`n × n`).
-    fn coriolis_matrix(&mut self, q: &[Real], qd: &[Real], s: &mut DMatrix<Real>) -> Result<(), DimensionError>;
-
-    /// `S(q, q̇) q̇` into `c` (length `n`).
-    fn coriolis_vector(&mut self, q: &[Real], qd: &[Real], c: &mut DVector<Real>) -> Result<(), DimensionError>;
-
-    /// `Sᵀ(q, q̇) q̇` into `out` (length `n`); `(Sᵀq̇)_i = ½ q̇ᵀ ∂M/∂q_i q̇`.
-    fn coriolis_transpose_qd(&mut self, q: &[Real], qd: &[Real], out: &mut DVector<Real>)
-    -> Result<(), DimensionError>;
-
-    /// Gravity torque `g(q) = ∂U/∂q` into `g` (length `n`).
-    fn gravity(&mut self, q: &[Real], g: &mut DVector<Real>) -> Result<(), DimensionError>;
-
-    /// `β(q, q̇) = g − Sᵀ q̇` into `out` (length `n`): the nonlinear term of the momentum residual.
-    fn beta(&mut self, q: &[Real], qd: &[Real], out: &mut DVector<Real>) -> Result<(), DimensionError>;
-
-    /// Inverse dynamics `τ = M q̈ + S q̇ + g` into `tau` (length `n`).
-    fn inverse_dynamics(
-        &mut self,
-        q: &[Real],
-        qd: &[Real],
-        qdd: &[Real],
-        tau: &mut DVector<Real>,
-    ) -> Result<(), DimensionError>;
-
-    /// Kinetic energy `T = ½ q̇ᵀ M q̇`.
-    fn kinetic_energy(&mut self, q: &[Real], qd: &[Real]) -> Result<Real, DimensionError>;
-
-    /// Potential energy `U(q)` (gravity).
-    fn potential_energy(&mut self, q: &[Real]) -> Result<Real, DimensionError>;
-
-    /// The residual observers' hot path in one call: momentum `p = M q̇` and `β` into the buffers
-    /// (length `n`), kinetic energy returned.
-    fn residual_terms(
-        &mut self,
-        q: &[Real],
-        qd: &[Real],
-        p: &mut DVector<Real>,
-        beta: &mut DVector<Real>,
-    ) -> Result<Real, DimensionError>;
-
-    /// World pose of body `body` (`0..n`, the body moved by joint `body`).
-    fn body_pose(&mut self, body: usize, q: &[Real]) -> Result<Transform, DimensionError>;
-
-    /// Geometric Jacobian (`6 × n`, rows `[v; ω]`, world axes) of the point `point` given in the
-    /// frame of body `body`, into `jac`.
-    fn point_jacobian(
-        &mut self,
-        body: usize,
-        point: &Vec3,
-        q: &[Real],
-        jac: &mut DMatrix<Real>,
-    ) -> Result<(), DimensionError>;
-}
-
-/// Checks that `body < n`.
-pub fn check_body(body: usize, n: usize) -> Result<(), DimensionError> {
-    if body < n { Ok(()) } else { Err(DimensionError { input: "body", expected: n, got: body }) }
-}
-
-/// Checks that a matrix argument is `rows × cols`.
-pub fn check_matrix(input: &'static str, m: &DMatrix<Real>, rows: usize, cols: usize) -> Result<(), DimensionError> {
-    check_len(input, m.nrows(), rows)?;
-    check_len(input, m.ncols(), cols)
-}
-
-/// Checks that a vector argument has length `n`.
-pub fn check_vector(input: &'static str, v: &DVector<Real>, n: usize) -> Result<(), DimensionError> {
-    check_len(input, v.len(), n)
-}
 
 /// [`Dynamics`] computed by the numeric runtime's recursive algorithms.
 #[derive(Clone, Debug)]
