@@ -248,7 +248,7 @@ pub fn run(
         None => e,
     })?;
 
-    let runtime = report(robot, &all)?;
+    let runtime = report(robot, &all).map_err(|e| e.to_string())?;
     let program = crate::ondemand::build(robot, robot_file, options)?;
     let json = program.run(&all)?;
     crate::eval::check_generated(&json, robot, all.samples.len(), "compare")?;

@@ -4,9 +4,10 @@
 use std::path::Path;
 
 use resgen_runtime::Robot;
+use resgen_runtime::io::log::Log;
 use resgen_runtime::io::scenario;
 use resgen_runtime::model::RobotBuilder;
-use resgen_runtime::sim::{Sample, simulate, to_log, with_model_error};
+use resgen_runtime::sim::{Sample, simulate, with_model_error};
 
 /// Simulates; returns the log CSV and the ground-truth CSV
 /// (`t,tau_ext1..n,tau_fault1..n,contact` with `contact` the 1-based link in contact, 0 for none).
@@ -16,14 +17,14 @@ pub fn run(
     scenario_path: &Path,
     with_velocity: bool,
 ) -> Result<(String, String), String> {
-    let sf = scenario::read(scenario_path, robot)?;
+    let sf = scenario::read(scenario_path, robot).map_err(|e| e.to_string())?;
     let controller_model = match sf.model_error {
         Some(m) => with_model_error(description, m.min, m.max, m.seed).map_err(|e| e.to_string())?,
         None => robot.clone(),
     };
     let samples =
         simulate(robot, &controller_model, &sf.scenario).map_err(|e| format!("{}: {e}", scenario_path.display()))?;
-    let log = to_log(&samples, with_velocity);
+    let log = Log::from_samples(&samples, with_velocity);
     Ok((log.to_csv(), truth_csv(&samples, &sf.scenario)))
 }
 

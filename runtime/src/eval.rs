@@ -6,7 +6,8 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::Robot;
-use crate::algorithms::{Data, DimensionError, coriolis, crba, energy, fk, jacobian, rnea};
+use crate::algorithms::{Data, coriolis, crba, energy, fk, jacobian, rnea};
+use crate::dynamics::DimensionError;
 use crate::spatial::Real;
 
 /// One input state.
@@ -80,6 +81,25 @@ pub struct Report {
     pub samples: Vec<Evaluation>,
 }
 
+/// Why [`report`] could not evaluate the samples.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum EvalError {
+    /// A state of the samples file has a vector whose length is not the robot's number of degrees
+    /// of freedom.
+    ///
+    /// Occurs with a samples file written for another robot (or another set of `--lock`s). Give
+    /// every `q`, `qd` and `qdd` the robot's `n` values; `sample` is the 0-based index of the state.
+    #[error("sample {sample}: {source}")]
+    Dimension {
+        /// The state (0-based).
+        sample: usize,
+        /// The argument and its lengths.
+        #[source]
+        source: DimensionError,
+    },
+}
+
 fn rows(m: &nalgebra::DMatrix<Real>) -> Vec<Vec<Real>> {
     (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
 }
@@ -123,11 +143,11 @@ pub fn evaluate(robot: &Robot, data: &mut Data, s: &State) -> Result<Evaluation,
 ///
 /// # Errors
 /// When a state has vectors of the wrong length; the error names the sample (0-based).
-pub fn report(robot: &Robot, samples: &Samples) -> Result<Report, String> {
+pub fn report(robot: &Robot, samples: &Samples) -> Result<Report, EvalError> {
     let mut data = Data::new(robot);
     let mut out = Vec::with_capacity(samples.samples.len());
     for (i, s) in samples.samples.iter().enumerate() {
-        out.push(evaluate(robot, &mut data, s).map_err(|e| format!("sample {i}: {e}"))?);
+        out.push(evaluate(robot, &mut data, s).map_err(|source| EvalError::Dimension { sample: i, source })?);
     }
     Ok(Report {
         name: robot.name().to_string(),

@@ -256,16 +256,6 @@ impl Plant<'_> {
 #[error("scenario: {0}")]
 pub struct ScenarioError(pub String);
 
-/// The measured part of a run as a log (`t, q, qd, tau`), the input of offline detection.
-pub fn to_log(samples: &[Sample], with_velocity: bool) -> crate::io::log::Log {
-    crate::io::log::Log {
-        t: samples.iter().map(|s| s.t).collect(),
-        q: samples.iter().map(|s| s.q.clone()).collect(),
-        qd: with_velocity.then(|| samples.iter().map(|s| s.qd.clone()).collect()),
-        tau: samples.iter().map(|s| s.tau.clone()).collect(),
-    }
-}
-
 /// Runs `scenario` on `plant` (the true robot), with the controller computed on `controller_model`
 /// (the robot as the controller knows it; pass a copy of `plant` for an exact model).
 ///

@@ -4,8 +4,9 @@
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use resgen_runtime::detect::{Mode, Options, detect};
+use resgen_runtime::io::log::Log;
 use resgen_runtime::parse::{LoadOptions, load};
-use resgen_runtime::sim::{Contact, Controller, Fault, FaultKind, Reference, Scenario, Sensors, simulate, to_log};
+use resgen_runtime::sim::{Contact, Controller, Fault, FaultKind, Reference, Scenario, Sensors, simulate};
 use resgen_runtime::spatial::Vec3;
 use resgen_runtime::{Robot, RuntimeDynamics};
 
@@ -64,7 +65,7 @@ fn yumi_regulation(contacts: Vec<Contact>) -> Scenario {
 /// Runs a scenario and offline detection with default options; returns the events.
 fn events(robot: &Robot, s: &Scenario, options: &Options) -> Vec<resgen_runtime::detect::Event> {
     let samples = simulate(robot, robot, s).unwrap();
-    let log = to_log(&samples, true);
+    let log = Log::from_samples(&samples, true);
     let mut d = RuntimeDynamics::new(robot.clone());
     detect(robot, &mut d, &log, options).unwrap().events
 }
@@ -164,7 +165,7 @@ fn logs_without_velocity_work_with_differences_and_the_velocity_observer() {
     };
     let s = tracking(&p, 1.6, vec![c], vec![]);
     let samples = simulate(&p, &p, &s).unwrap();
-    let log = to_log(&samples, false);
+    let log = Log::from_samples(&samples, false);
     for (velocity, max_delay) in [(VelocitySource::Difference, 0.003), (VelocitySource::Observer(50.0), 0.01)] {
         let mut d = RuntimeDynamics::new(p.clone());
         let ev = detect(&p, &mut d, &log, &Options { velocity, ..Options::default() }).unwrap().events;
@@ -228,7 +229,7 @@ fn friction_model_is_used_only_when_the_log_shows_it() {
         let mut s = tracking(&dp, 2.0, vec![], vec![]);
         s.friction = plant_friction;
         let samples = simulate(&dp, &dp, &s).unwrap();
-        let log = to_log(&samples, true);
+        let log = Log::from_samples(&samples, true);
         let mut d = RuntimeDynamics::new(dp.clone());
         let det = detect(&dp, &mut d, &log, &Options::default()).unwrap();
         assert_eq!(det.friction, plant_friction);
@@ -247,7 +248,7 @@ fn torque_timing_is_read_from_the_log() {
     let fine = simulate(&p, &p, &s).unwrap();
     let coarse: Vec<_> = fine.iter().step_by(10).cloned().collect();
     for (samples, hold) in [(coarse, false), (simulate(&p, &p, &tracking(&p, 1.5, vec![], vec![])).unwrap(), true)] {
-        let log = to_log(&samples, true);
+        let log = Log::from_samples(&samples, true);
         let mut d = RuntimeDynamics::new(p.clone());
         let det = detect(&p, &mut d, &log, &Options::default()).unwrap();
         assert_eq!(det.torque_hold, hold);

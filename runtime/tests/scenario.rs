@@ -63,19 +63,22 @@ fn documented_example_parses() {
 #[test]
 fn errors_name_the_culprit() {
     let robot = panda();
-    let e = parse("duration = 1.0\nq0 = [0.0]\n", "s.toml", false, &robot).unwrap_err();
+    let e = parse("duration = 1.0\nq0 = [0.0]\n", "s.toml", false, &robot).unwrap_err().to_string();
     assert!(e.contains("s.toml") && e.contains("q0") && e.contains("7 joints"), "{e}");
     let e =
         parse("duration = 1.0\n[[contact]]\nlink = 9\nforce = [1.0, 0.0, 0.0]\nstart = 0.0\n", "s.toml", false, &robot)
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
     assert!(e.contains("contact.link = 9"), "{e}");
     let e = parse("duration = 1.0\n[controller]\nkind = \"magic\"\nkp = 1.0\nkd = 1.0\n", "s.toml", false, &robot)
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("magic"), "{e}");
-    let e = parse("duration = 1.0\ndurtion = 2.0\n", "s.toml", false, &robot).unwrap_err();
+    let e = parse("duration = 1.0\ndurtion = 2.0\n", "s.toml", false, &robot).unwrap_err().to_string();
     assert!(e.contains("durtion"), "{e}");
-    let e =
-        parse("{\"duration\": 1.0, \"fault\": [{\"joint\": 1, \"start\": 0.0}]}", "s.json", true, &robot).unwrap_err();
+    let e = parse("{\"duration\": 1.0, \"fault\": [{\"joint\": 1, \"start\": 0.0}]}", "s.json", true, &robot)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("exactly one of bias"), "{e}");
 }
 

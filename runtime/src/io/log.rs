@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use crate::sim::Sample;
 use crate::spatial::Real;
 
 /// A joint log: samples at (nominally) constant rate.
@@ -45,6 +46,17 @@ pub enum LogError {
 }
 
 impl Log {
+    /// The measured part of a simulation run (`t, q, qd, tau` of each [`Sample`]), the input of
+    /// offline detection; the velocities are kept when `with_velocity`.
+    pub fn from_samples(samples: &[Sample], with_velocity: bool) -> Log {
+        Log {
+            t: samples.iter().map(|s| s.t).collect(),
+            q: samples.iter().map(|s| s.q.clone()).collect(),
+            qd: with_velocity.then(|| samples.iter().map(|s| s.qd.clone()).collect()),
+            tau: samples.iter().map(|s| s.tau.clone()).collect(),
+        }
+    }
+
     /// Number of joints.
     pub fn dof(&self) -> usize {
         self.q.first().map_or(0, Vec::len)

@@ -167,11 +167,237 @@ pub struct ScenarioFile {
     pub model_error: Option<ModelErrorFile>,
 }
 
-fn expand(v: &PerJoint, n: usize, what: &str, file: &str) -> Result<Vec<Real>, String> {
-    match v {
-        PerJoint::All(x) => Ok(vec![*x; n]),
-        PerJoint::Each(x) if x.len() == n => Ok(x.clone()),
-        PerJoint::Each(x) => Err(format!("{file}: {what} has {} values, the robot has {n} joints", x.len())),
+/// Why a scenario file could not be turned into a [`Scenario`] for a robot.
+///
+/// Every variant names the file; its message says what to change.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ScenarioFileError {
+    /// The file could not be read.
+    ///
+    /// Occurs when the path does not exist or is not readable. Check the path.
+    #[error("{file}: {source}")]
+    Io {
+        /// The file.
+        file: String,
+        /// The underlying I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The TOML is malformed, has an unknown key or a value of the wrong type.
+    ///
+    /// The message carries the parser's position and the key; correct the file there.
+    #[error("{file}: {source}")]
+    Toml {
+        /// The file.
+        file: String,
+        /// What the TOML reader reported.
+        #[source]
+        source: toml::de::Error,
+    },
+    /// The JSON is malformed, has an unknown key or a value of the wrong type.
+    ///
+    /// The message carries the parser's line and column; correct the file there.
+    #[error("{file}: {source}")]
+    Json {
+        /// The file.
+        file: String,
+        /// What the JSON reader reported.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A per-joint vector does not have one value per joint.
+    ///
+    /// Occurs with a scenario written for another robot (or other `--lock`s). Give `expected`
+    /// values (or a single number where the key allows it).
+    #[error("{file}: {key} has {got} values, the robot has {expected} joints")]
+    Length {
+        /// The file.
+        file: String,
+        /// The key, e.g. `q0` or `controller.kp`.
+        key: &'static str,
+        /// Number of values given.
+        got: usize,
+        /// The robot's number of joints.
+        expected: usize,
+    },
+    /// `[reference]` has both or neither of `setpoint` and `sinusoid`.
+    #[error("{file}: [reference] needs exactly one of setpoint or sinusoid")]
+    Reference {
+        /// The file.
+        file: String,
+    },
+    /// `controller.kind` is not a known controller.
+    #[error("{file}: controller.kind = \"{kind}\" is unknown; use \"computed_torque\" or \"pd_gravity\"")]
+    ControllerKind {
+        /// The file.
+        file: String,
+        /// The kind given.
+        kind: String,
+    },
+    /// A 1-based link or joint number is outside `1..=n`.
+    #[error("{file}: {key} = {index} is out of range 1..={n}")]
+    OutOfRange {
+        /// The file.
+        file: String,
+        /// `contact.link` or `fault.joint`.
+        key: &'static str,
+        /// The number given.
+        index: usize,
+        /// The robot's number of joints (and moving links).
+        n: usize,
+    },
+    /// A contact's `link_name` is not a link moved by a joint (or merged into one).
+    ///
+    /// Contacts on the fixed base are not observable; name one of the robot's moving links.
+    #[error("{file}: contact link_name \"{name}\" is not a moving link of the robot")]
+    UnknownLink {
+        /// The file.
+        file: String,
+        /// The name given.
+        name: String,
+    },
+    /// A fault's `joint_name` is not a moving joint of the robot.
+    #[error("{file}: fault joint_name \"{name}\" is not a joint")]
+    UnknownJoint {
+        /// The file.
+        file: String,
+        /// The name given.
+        name: String,
+    },
+    /// A contact or fault gives both or neither of the 1-based number and the name.
+    #[error("{file}: give exactly one of {key} (1-based) or its name")]
+    IndexOrName {
+        /// The file.
+        file: String,
+        /// `contact.link` or `fault.joint`.
+        key: &'static str,
+    },
+    /// A `[[fault]]` gives none or several of its kinds.
+    #[error("{file}: a [[fault]] needs exactly one of bias, effectiveness, total_loss = true")]
+    FaultKind {
+        /// The file.
+        file: String,
+    },
+}
+
+/// The robot-dependent context of a scenario being read: the file name for errors and the robot.
+struct Context<'a> {
+    file: &'a str,
+    robot: &'a Robot,
+}
+
+impl Context<'_> {
+    fn n(&self) -> usize {
+        self.robot.dof()
+    }
+
+    /// Checks that `v` has one value per joint.
+    fn len(&self, v: &[Real], key: &'static str) -> Result<(), ScenarioFileError> {
+        if v.len() == self.n() {
+            Ok(())
+        } else {
+            Err(ScenarioFileError::Length { file: self.file.into(), key, got: v.len(), expected: self.n() })
+        }
+    }
+
+    /// One value per joint from a number or a vector.
+    fn expand(&self, v: &PerJoint, key: &'static str) -> Result<Vec<Real>, ScenarioFileError> {
+        match v {
+            PerJoint::All(x) => Ok(vec![*x; self.n()]),
+            PerJoint::Each(x) => self.len(x, key).map(|()| x.clone()),
+        }
+    }
+
+    /// The 0-based index from a 1-based `index` or a `name` (exactly one of them), with `by_name`
+    /// looking the name up.
+    fn index_or_name(
+        &self,
+        index: Option<usize>,
+        name: &Option<String>,
+        key: &'static str,
+        by_name: impl FnOnce(&str) -> Result<usize, ScenarioFileError>,
+    ) -> Result<usize, ScenarioFileError> {
+        let n = self.n();
+        match (index, name) {
+            (Some(i), None) if (1..=n).contains(&i) => Ok(i - 1),
+            (Some(index), None) => Err(ScenarioFileError::OutOfRange { file: self.file.into(), key, index, n }),
+            (None, Some(name)) => by_name(name),
+            _ => Err(ScenarioFileError::IndexOrName { file: self.file.into(), key }),
+        }
+    }
+
+    fn reference(&self, r: &Option<ReferenceFile>, q0: &[Real]) -> Result<Reference, ScenarioFileError> {
+        Ok(match r {
+            None => Reference::Setpoint(q0.to_vec()),
+            Some(ReferenceFile { setpoint: Some(s), sinusoid: None }) => {
+                self.len(s, "reference.setpoint")?;
+                Reference::Setpoint(s.clone())
+            }
+            Some(ReferenceFile { setpoint: None, sinusoid: Some(s) }) => {
+                let offset = s.offset.clone().unwrap_or_else(|| q0.to_vec());
+                self.len(&offset, "reference.sinusoid.offset")?;
+                Reference::Sinusoid {
+                    offset,
+                    amplitude: self.expand(&s.amplitude, "reference.sinusoid.amplitude")?,
+                    omega: self.expand(&s.omega, "reference.sinusoid.omega")?,
+                }
+            }
+            Some(_) => return Err(ScenarioFileError::Reference { file: self.file.into() }),
+        })
+    }
+
+    fn controller(&self, c: &Option<ControllerFile>) -> Result<Controller, ScenarioFileError> {
+        let n = self.n();
+        let Some(c) = c else {
+            return Ok(Controller::ComputedTorque { kp: vec![400.0; n], kd: vec![40.0; n] });
+        };
+        let (kp, kd) = (self.expand(&c.kp, "controller.kp")?, self.expand(&c.kd, "controller.kd")?);
+        match c.kind.as_str() {
+            "computed_torque" => Ok(Controller::ComputedTorque { kp, kd }),
+            "pd_gravity" => Ok(Controller::PdGravity { kp, kd }),
+            other => Err(ScenarioFileError::ControllerKind { file: self.file.into(), kind: other.into() }),
+        }
+    }
+
+    fn contact(&self, c: &ContactFile) -> Result<Contact, ScenarioFileError> {
+        let body = self.index_or_name(c.link, &c.link_name, "contact.link", |name| {
+            self.robot
+                .body_of_link(name)
+                .flatten()
+                .ok_or_else(|| ScenarioFileError::UnknownLink { file: self.file.into(), name: name.into() })
+        })?;
+        // A point on a link merged into its body by fixed joints is given in that link's frame.
+        let point = match &c.link_name {
+            Some(name) => match self.robot.frames().iter().find(|fr| &fr.name == name) {
+                Some(fr) => fr.body_x_frame.transform_point(&Vec3::from(c.point)),
+                None => Vec3::from(c.point),
+            },
+            None => Vec3::from(c.point),
+        };
+        Ok(Contact {
+            rise: c.rise,
+            body,
+            point,
+            force: Vec3::from(c.force),
+            start: c.start,
+            end: c.end.unwrap_or(Real::INFINITY),
+        })
+    }
+
+    fn fault(&self, x: &FaultFile) -> Result<Fault, ScenarioFileError> {
+        let joint = self.index_or_name(x.joint, &x.joint_name, "fault.joint", |name| {
+            self.robot
+                .joint_index(name)
+                .ok_or_else(|| ScenarioFileError::UnknownJoint { file: self.file.into(), name: name.into() })
+        })?;
+        let kind = match (x.bias, x.effectiveness, x.total_loss) {
+            (Some(b), None, false) => FaultKind::Bias(b),
+            (None, Some(e), false) => FaultKind::LossOfEffectiveness(e),
+            (None, None, true) => FaultKind::TotalLoss,
+            _ => return Err(ScenarioFileError::FaultKind { file: self.file.into() }),
+        };
+        Ok(Fault { joint, kind, start: x.start })
     }
 }
 
@@ -190,105 +416,22 @@ fn mid_range(robot: &Robot) -> Vec<Real> {
 /// # Errors
 /// Syntax errors (with position), unknown keys, vectors whose length is not the robot's DoF,
 /// links or joints that do not exist, a fault with no or several kinds.
-pub fn parse(text: &str, file: &str, json: bool, robot: &Robot) -> Result<ScenarioFile, String> {
+pub fn parse(text: &str, file: &str, json: bool, robot: &Robot) -> Result<ScenarioFile, ScenarioFileError> {
     let f: File = if json {
-        serde_json::from_str(text).map_err(|e| format!("{file}: {e}"))?
+        serde_json::from_str(text).map_err(|source| ScenarioFileError::Json { file: file.into(), source })?
     } else {
-        toml::from_str(text).map_err(|e| format!("{file}: {e}"))?
+        toml::from_str(text).map_err(|source| ScenarioFileError::Toml { file: file.into(), source })?
     };
+    let cx = Context { file, robot };
     let n = robot.dof();
-    let len = |v: &Vec<Real>, what: &str| -> Result<(), String> {
-        if v.len() == n {
-            Ok(())
-        } else {
-            Err(format!("{file}: {what} has {} values, the robot has {n} joints", v.len()))
-        }
-    };
     let q0 = f.q0.clone().unwrap_or_else(|| mid_range(robot));
-    len(&q0, "q0")?;
+    cx.len(&q0, "q0")?;
     let qd0 = f.qd0.clone().unwrap_or_else(|| vec![0.0; n]);
-    len(&qd0, "qd0")?;
-    let reference = match &f.reference {
-        None => Reference::Setpoint(q0.clone()),
-        Some(ReferenceFile { setpoint: Some(s), sinusoid: None }) => {
-            len(s, "reference.setpoint")?;
-            Reference::Setpoint(s.clone())
-        }
-        Some(ReferenceFile { setpoint: None, sinusoid: Some(s) }) => {
-            let offset = s.offset.clone().unwrap_or_else(|| q0.clone());
-            len(&offset, "reference.sinusoid.offset")?;
-            Reference::Sinusoid {
-                offset,
-                amplitude: expand(&s.amplitude, n, "reference.sinusoid.amplitude", file)?,
-                omega: expand(&s.omega, n, "reference.sinusoid.omega", file)?,
-            }
-        }
-        Some(_) => return Err(format!("{file}: [reference] needs exactly one of setpoint or sinusoid")),
-    };
-    let controller = match &f.controller {
-        None => Controller::ComputedTorque { kp: vec![400.0; n], kd: vec![40.0; n] },
-        Some(c) => {
-            let (kp, kd) = (expand(&c.kp, n, "controller.kp", file)?, expand(&c.kd, n, "controller.kd", file)?);
-            match c.kind.as_str() {
-                "computed_torque" => Controller::ComputedTorque { kp, kd },
-                "pd_gravity" => Controller::PdGravity { kp, kd },
-                other => {
-                    return Err(format!(
-                        "{file}: controller.kind = \"{other}\" is unknown; use \"computed_torque\" or \"pd_gravity\""
-                    ));
-                }
-            }
-        }
-    };
-    let body_of = |index: Option<usize>, name: &Option<String>, what: &str| -> Result<usize, String> {
-        match (index, name) {
-            (Some(i), None) if (1..=n).contains(&i) => Ok(i - 1),
-            (Some(i), None) => Err(format!("{file}: {what} = {i} is out of range 1..={n}")),
-            (None, Some(name)) => match what {
-                "contact.link" => robot
-                    .body_of_link(name)
-                    .flatten()
-                    .ok_or_else(|| format!("{file}: contact link_name \"{name}\" is not a moving link of the robot")),
-                _ => {
-                    robot.joint_index(name).ok_or_else(|| format!("{file}: fault joint_name \"{name}\" is not a joint"))
-                }
-            },
-            _ => Err(format!("{file}: give exactly one of {what} (1-based) or its name")),
-        }
-    };
-    let mut contacts = Vec::new();
-    for c in &f.contact {
-        let body = body_of(c.link, &c.link_name, "contact.link")?;
-        // A point on a link merged into its body by fixed joints is given in that link's frame.
-        let point = match &c.link_name {
-            Some(name) => match robot.frames().iter().find(|fr| &fr.name == name) {
-                Some(fr) => fr.body_x_frame.transform_point(&Vec3::from(c.point)),
-                None => Vec3::from(c.point),
-            },
-            None => Vec3::from(c.point),
-        };
-        contacts.push(Contact {
-            rise: c.rise,
-            body,
-            point,
-            force: Vec3::from(c.force),
-            start: c.start,
-            end: c.end.unwrap_or(Real::INFINITY),
-        });
-    }
-    let mut faults = Vec::new();
-    for x in &f.fault {
-        let joint = body_of(x.joint, &x.joint_name, "fault.joint")?;
-        let kind = match (x.bias, x.effectiveness, x.total_loss) {
-            (Some(b), None, false) => FaultKind::Bias(b),
-            (None, Some(e), false) => FaultKind::LossOfEffectiveness(e),
-            (None, None, true) => FaultKind::TotalLoss,
-            _ => {
-                return Err(format!("{file}: a [[fault]] needs exactly one of bias, effectiveness, total_loss = true"));
-            }
-        };
-        faults.push(Fault { joint, kind, start: x.start });
-    }
+    cx.len(&qd0, "qd0")?;
+    let reference = cx.reference(&f.reference, &q0)?;
+    let controller = cx.controller(&f.controller)?;
+    let contacts = f.contact.iter().map(|c| cx.contact(c)).collect::<Result<Vec<_>, _>>()?;
+    let faults = f.fault.iter().map(|x| cx.fault(x)).collect::<Result<Vec<_>, _>>()?;
     let s = &f.sensors;
     let sensors = Sensors {
         q_noise: s.q_noise,
@@ -317,10 +460,10 @@ pub fn parse(text: &str, file: &str, json: bool, robot: &Robot) -> Result<Scenar
 ///
 /// # Errors
 /// As [`parse`], or an unreadable file.
-pub fn read(path: impl AsRef<Path>, robot: &Robot) -> Result<ScenarioFile, String> {
+pub fn read(path: impl AsRef<Path>, robot: &Robot) -> Result<ScenarioFile, ScenarioFileError> {
     let p = path.as_ref();
     let file = p.display().to_string();
-    let text = std::fs::read_to_string(p).map_err(|e| format!("{file}: {e}"))?;
+    let text = std::fs::read_to_string(p).map_err(|source| ScenarioFileError::Io { file: file.clone(), source })?;
     let json = p.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
     parse(&text, &file, json, robot)
 }
