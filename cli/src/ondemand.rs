@@ -222,7 +222,7 @@ pub fn build(robot: &Robot, robot_file: &Path, options: &LoadOptions) -> Result<
         "# Written by `resgen eval --backend generated`: evaluates the generated crate in ../robot.\n\
          [package]\nname = \"{package}\"\nversion = \"0.1.0\"\nedition = \"2024\"\npublish = false\n\n\
          [dependencies]\nrobot = {{ package = \"{robot_pkg}\", path = \"../robot\" }}\n\
-         resgen-runtime = {{ path = \"{runtime}\" }}\nnalgebra = \"0.35\"\nserde_json = \"1\"\n\n[workspace]\n",
+         resgen-runtime = {{ path = \"{runtime}\", features = [\"io\"] }}\nnalgebra = \"0.35\"\nserde_json = \"1\"\n\n[workspace]\n",
         robot_pkg = written.krate.package,
     );
     write_if_changed(&eval_dir.join("Cargo.toml"), cargo_toml.as_bytes()).map_err(io)?;

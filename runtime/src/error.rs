@@ -42,6 +42,22 @@ pub enum ModelError {
         /// What to change.
         fix: String,
     },
+    /// The file's format is recognized but its reader is not compiled in.
+    ///
+    /// Occurs when `resgen-runtime` is built without the format's Cargo feature (the default
+    /// build reads no file format). Enable the feature named in the message, or `full`.
+    #[error(
+        "{file}: reading {format} files needs resgen-runtime's `{feature}` feature; enable it in Cargo.toml \
+         (resgen-runtime = {{ features = [\"{feature}\"] }}) or use the `full` feature"
+    )]
+    FormatDisabled {
+        /// The file.
+        file: String,
+        /// The format, e.g. `URDF`.
+        format: &'static str,
+        /// The Cargo feature that enables it.
+        feature: &'static str,
+    },
     /// The file's type is not recognized from its extension.
     #[error("{file}: unknown robot file type; use .urdf, .toml (DH/MDH table) or .par (openSYMORO)")]
     UnknownFormat {

@@ -1,4 +1,4 @@
-//! Numeric rigid-body algorithms on a [`Robot`](crate::Robot), one module per algorithm.
+//! Numeric rigid-body algorithms on a [`Robot`], one module per algorithm.
 //!
 //! Every algorithm takes the immutable model, a [`Data`] of preallocated buffers (so no call
 //! allocates) and slices of length `n = robot.dof()`. Dimensions are checked once at entry and a

@@ -10,6 +10,35 @@ use crate::algorithms::{Data, coriolis, crba, energy, fk, jacobian, rnea};
 use crate::spatial::{Real, Transform, Vec3};
 
 /// [`Dynamics`] computed by the numeric runtime's recursive algorithms.
+///
+/// Each method runs the algorithm of [`crate::algorithms`] it names (CRBA for `M`, RNEA for `τ`
+/// and `g`, the Christoffel-form Coriolis algorithm for `S`) on buffers allocated once, in
+/// [`new`](Self::new).
+///
+/// # Example
+///
+/// The gravity torque is the gradient of the potential energy, `g(q) = ∂U/∂q`: checked here by
+/// central differences on the UR5.
+///
+/// ```
+/// use nalgebra::DVector;
+/// use resgen_runtime::parse::{LoadOptions, load};
+/// use resgen_runtime::{Dynamics, RuntimeDynamics};
+///
+/// let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../robots/ur5.urdf");
+/// let mut ur5 = RuntimeDynamics::new(load(file, &LoadOptions::default()).unwrap());
+/// let q = [0.3, -1.2, 1.5, -0.4, 0.8, 0.1];
+/// let mut g = DVector::zeros(ur5.dof());
+/// ur5.gravity(&q, &mut g).unwrap();
+/// let h = 1e-6;
+/// for i in 0..ur5.dof() {
+///     let (mut plus, mut minus) = (q, q);
+///     plus[i] += h;
+///     minus[i] -= h;
+///     let du = (ur5.potential_energy(&plus).unwrap() - ur5.potential_energy(&minus).unwrap()) / (2.0 * h);
+///     assert!((g[i] - du).abs() < 1e-6 * (1.0 + g.amax()), "joint {i}: g = {}, ∂U/∂q = {du}", g[i]);
+/// }
+/// ```
 #[derive(Clone, Debug)]
 pub struct RuntimeDynamics {
     robot: Robot,

@@ -4,8 +4,8 @@
 //! * [`momentum`] — the generalized-momentum residual `r` (De Luca & Mattone 2003; seed 001);
 //! * [`energy`] — the scalar energy residual `σ` (De Luca et al. 2006; seeds 000, 003);
 //! * [`threshold`] — constant and time-varying thresholds and the combined detection rule;
-//! * [`velocity_threshold`] — velocity-based variable thresholds calibrated from a collision-free
-//!   log (seed 004);
+//! * `velocity_threshold` — velocity-based variable thresholds calibrated from a collision-free
+//!   log (seed 004; feature `io`);
 //! * [`isolation`] — which link collided, which actuator failed;
 //! * [`velocity`] — the reduced-order velocity observer from positions only (Cristofaro & De Luca
 //!   2023; seed 000) and a numerical-differentiation baseline;
@@ -23,6 +23,8 @@ pub mod momentum;
 pub mod particle_filter;
 pub mod threshold;
 pub mod velocity;
+// Reads and writes its thresholds files (JSON).
+#[cfg(feature = "io")]
 pub mod velocity_threshold;
 
 use crate::dynamics::{DimensionError, NonFinite};

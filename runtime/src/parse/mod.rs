@@ -1,13 +1,19 @@
 //! Parsers: every supported file format ends in a [`RobotBuilder`] and then a [`Robot`].
 //!
-//! | extension | format | module |
-//! |---|---|---|
-//! | `.urdf` | URDF (ROS) | [`urdf`] |
-//! | `.toml` | DH / modified-DH table (format of `DESIGN.md`) | [`dh`] |
-//! | `.par` | openSYMORO robot file | [`par`] |
+//! | extension | format | module | Cargo feature |
+//! |---|---|---|---|
+//! | `.urdf`, `.xml` | URDF (ROS) | `urdf` | `urdf` |
+//! | `.toml` | DH / modified-DH table (format of `DESIGN.md`) | `dh` | `dh` |
+//! | `.par` | openSYMORO robot file | `par` | `par` |
+//!
+//! [`load`] and [`load_description`] are always there; a format whose feature is off is reported
+//! as [`ModelError::FormatDisabled`].
 
+#[cfg(feature = "dh")]
 pub mod dh;
+#[cfg(feature = "par")]
 pub mod par;
+#[cfg(feature = "urdf")]
 pub mod urdf;
 
 use std::path::Path;
@@ -34,13 +40,11 @@ pub fn load_description(path: impl AsRef<Path>, options: &LoadOptions) -> Result
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io { file: file.clone(), source })?;
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    let mut builder = match ext.as_deref() {
-        Some("urdf") | Some("xml") => urdf::description_from_str(&text, &file)?,
-        Some("toml") => dh::description_from_str(&text, &file)?,
-        Some("par") => par::description_from_str(&text, &file, &options.params)?,
-        _ => return Err(ModelError::UnknownFormat { file }),
+    let Some(format) = Format::of_extension(ext.as_deref()) else {
+        return Err(ModelError::UnknownFormat { file });
     };
-    if !options.params.is_empty() && ext.as_deref() != Some("par") {
+    let mut builder = format.read(&text, &file, &options.params)?;
+    if !options.params.is_empty() && format != Format::Par {
         return Err(ModelError::invalid(
             &file,
             "--param",
@@ -54,10 +58,66 @@ pub fn load_description(path: impl AsRef<Path>, options: &LoadOptions) -> Result
     Ok(builder)
 }
 
+/// A robot file format, chosen by extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Format {
+    Urdf,
+    Dh,
+    Par,
+}
+
+impl Format {
+    fn of_extension(ext: Option<&str>) -> Option<Format> {
+        match ext {
+            Some("urdf") | Some("xml") => Some(Format::Urdf),
+            Some("toml") => Some(Format::Dh),
+            Some("par") => Some(Format::Par),
+            _ => None,
+        }
+    }
+
+    /// Parses `text` with this format's reader, or reports that its feature is off.
+    fn read(self, text: &str, file: &str, params: &[(String, Real)]) -> Result<RobotBuilder, ModelError> {
+        match self {
+            #[cfg(feature = "urdf")]
+            Format::Urdf => urdf::description_from_str(text, file),
+            #[cfg(feature = "dh")]
+            Format::Dh => dh::description_from_str(text, file),
+            #[cfg(feature = "par")]
+            Format::Par => par::description_from_str(text, file, params),
+            #[allow(unreachable_patterns)]
+            disabled => {
+                let _ = (text, params);
+                let (format, feature) = match disabled {
+                    Format::Urdf => ("URDF", "urdf"),
+                    Format::Dh => ("DH/MDH table (TOML)", "dh"),
+                    Format::Par => ("openSYMORO .par", "par"),
+                };
+                Err(ModelError::FormatDisabled { file: file.into(), format, feature })
+            }
+        }
+    }
+}
+
 /// Reads and builds a robot (see [`load_description`]).
 ///
 /// # Errors
 /// As [`load_description`] and [`RobotBuilder::build`].
+///
+/// # Example
+///
+/// The Panda arm without its gripper (the two finger joints locked at 0):
+///
+/// ```
+/// use resgen_runtime::parse::{LoadOptions, load};
+///
+/// let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../robots/panda.urdf");
+/// let locks = vec![("panda_finger_joint1".into(), 0.0), ("panda_finger_joint2".into(), 0.0)];
+/// let panda = load(file, &LoadOptions { locks, params: vec![] }).unwrap();
+/// assert_eq!(panda.dof(), 7);
+/// assert_eq!(panda.joints()[0].name, "panda_joint1");
+/// assert!(panda.frame_index("panda_hand").is_some());
+/// ```
 pub fn load(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Robot, ModelError> {
     load_description(path, options)?.build()
 }

@@ -206,13 +206,11 @@ impl RobotBuilder {
 
     /// Validates the description and builds the robot.
     ///
-    /// The passes, each an error naming the element at fault: global values
-    /// ([`check_globals`](Self::check_globals)), link names and inertias
-    /// ([`index_links`](Self::index_links)), joints and the single root ([`connect`](Self::connect)),
-    /// joint numbering ([`joint_order`](Self::joint_order)), bodies from moving joints with fixed
-    /// joints merged ([`attach_bodies`](Self::attach_bodies)), inertias, geometry and frames lumped
-    /// into the bodies ([`lump_links`](Self::lump_links)), and the children of each body with a
-    /// warning for bodies that carry no mass.
+    /// It runs in passes (`tree.rs`), each stopping at the first element at fault: global values
+    /// (gravity, base placement), link names and inertias, joints and the single root link, joint
+    /// numbering ([`ChildOrder`]), bodies from the moving joints with fixed joints merged, the links'
+    /// inertias, geometry and named frames lumped into their bodies, and the children of each body
+    /// with a warning for a joint that moves no mass.
     ///
     /// # Errors
     /// Duplicate or empty names, a joint naming a missing link, a link with two parents (closed
