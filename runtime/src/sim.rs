@@ -252,40 +252,195 @@ impl Plant<'_> {
 }
 
 /// Why a scenario cannot run.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("scenario: {0}")]
-pub struct ScenarioError(pub String);
-
-/// Runs `scenario` on `plant` (the true robot), with the controller computed on `controller_model`
-/// (the robot as the controller knows it; pass a copy of `plant` for an exact model).
 ///
-/// # Errors
-/// Inconsistent vector lengths, a non-positive period, or a contact/fault on a missing joint.
-pub fn simulate(plant: &Robot, controller_model: &Robot, scenario: &Scenario) -> Result<Vec<Sample>, ScenarioError> {
+/// Every message starts with `scenario:` and says what to change.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ScenarioError {
+    /// The controller's model and the plant have different numbers of joints.
+    ///
+    /// Occurs when the controller's model was built with other `--lock`s; build both from the same
+    /// description.
+    #[error("scenario: the controller model has {model} joints, the plant {plant}")]
+    ControllerModel {
+        /// Joints of the controller's model.
+        model: usize,
+        /// Joints of the plant.
+        plant: usize,
+    },
+    /// `q0` or `qd0` does not have one value per joint.
+    #[error("scenario: q0 and qd0 must have {n} values")]
+    InitialState {
+        /// The robot's number of joints.
+        n: usize,
+    },
+    /// The control period is not positive, the duration is negative or there are no substeps.
+    #[error("scenario: control_dt must be > 0, duration ≥ 0, substeps ≥ 1")]
+    Timing,
+    /// A contact is on a body the robot does not have.
+    #[error("scenario: contact on body {body} but the robot has {n} bodies")]
+    ContactBody {
+        /// The contact's body (0-based).
+        body: usize,
+        /// The robot's number of bodies.
+        n: usize,
+    },
+    /// A fault is on a joint the robot does not have.
+    #[error("scenario: fault on joint {joint} but the robot has {n} joints")]
+    FaultJoint {
+        /// The fault's joint (0-based).
+        joint: usize,
+        /// The robot's number of joints.
+        n: usize,
+    },
+    /// `kp` or `kd` does not have one value per joint.
+    #[error("scenario: controller gains must have {n} values")]
+    Gains {
+        /// The robot's number of joints.
+        n: usize,
+    },
+    /// The state left any physical range (a position or velocity above 10⁶ or not finite).
+    ///
+    /// The controller is unstable at this sampling: lower the gains, shorten `control_dt` or add
+    /// substeps.
+    #[error(
+        "scenario: the simulation diverged at t = {t} s (joint \"{joint}\"): the controller gains are too high for \
+         the control period or the robot's inertia (try lower kp/kd, a shorter control_dt or more substeps)"
+    )]
+    Diverged {
+        /// Time of the first diverged sample (s).
+        t: Real,
+        /// The first joint out of range.
+        joint: String,
+    },
+}
+
+/// Checks that `scenario` fits `plant` and `controller_model`; returns the controller's gains.
+fn check<'s>(
+    plant: &Robot,
+    controller_model: &Robot,
+    scenario: &'s Scenario,
+) -> Result<(&'s [Real], &'s [Real]), ScenarioError> {
     let n = plant.dof();
-    let err = |m: String| Err(ScenarioError(m));
     if controller_model.dof() != n {
-        return err(format!("the controller model has {} joints, the plant {n}", controller_model.dof()));
+        return Err(ScenarioError::ControllerModel { model: controller_model.dof(), plant: n });
     }
     if scenario.q0.len() != n || scenario.qd0.len() != n {
-        return err(format!("q0 and qd0 must have {n} values"));
+        return Err(ScenarioError::InitialState { n });
     }
     if !(scenario.control_dt > 0.0 && scenario.duration >= 0.0 && scenario.substeps > 0) {
-        return err("control_dt must be > 0, duration ≥ 0, substeps ≥ 1".into());
+        return Err(ScenarioError::Timing);
     }
     if let Some(c) = scenario.contacts.iter().find(|c| c.body >= n) {
-        return err(format!("contact on body {} but the robot has {n} bodies", c.body));
+        return Err(ScenarioError::ContactBody { body: c.body, n });
     }
     if let Some(f) = scenario.faults.iter().find(|f| f.joint >= n) {
-        return err(format!("fault on joint {} but the robot has {n} joints", f.joint));
+        return Err(ScenarioError::FaultJoint { joint: f.joint, n });
     }
     let (kp, kd) = match &scenario.controller {
         Controller::PdGravity { kp, kd } | Controller::ComputedTorque { kp, kd } => (kp, kd),
     };
     if kp.len() != n || kd.len() != n {
-        return err(format!("controller gains must have {n} values"));
+        return Err(ScenarioError::Gains { n });
     }
-    let mut model = RuntimeDynamics::new(controller_model.clone());
+    Ok((kp, kd))
+}
+
+/// The controller: its model of the robot and its work buffers.
+struct ControlLaw<'s> {
+    law: &'s Controller,
+    kp: &'s [Real],
+    kd: &'s [Real],
+    model: RuntimeDynamics,
+    mq: DMatrix<Real>,
+    buf: DVector<Real>,
+}
+
+impl ControlLaw<'_> {
+    /// The commanded torque at measured `(qm, q̇m)` for the desired `(q_d, q̇_d, q̈_d)` (zero on
+    /// unactuated joints).
+    fn torque(
+        &mut self,
+        plant: &Robot,
+        qm: &[Real],
+        qdm: &[Real],
+        desired: &(Vec<Real>, Vec<Real>, Vec<Real>),
+    ) -> Vec<Real> {
+        let n = qm.len();
+        let (qdes, qddes, qdddes) = desired;
+        let (kp, kd) = (self.kp, self.kd);
+        let mut tau = vec![0.0; n];
+        match self.law {
+            Controller::PdGravity { .. } => {
+                let _ = self.model.gravity(qm, &mut self.buf);
+                for i in 0..n {
+                    tau[i] = kp[i] * (qdes[i] - qm[i]) + kd[i] * (qddes[i] - qdm[i]) + self.buf[i];
+                }
+            }
+            Controller::ComputedTorque { .. } => {
+                let a: Vec<Real> =
+                    (0..n).map(|i| qdddes[i] + kp[i] * (qdes[i] - qm[i]) + kd[i] * (qddes[i] - qdm[i])).collect();
+                let _ = self.model.mass_matrix(qm, &mut self.mq);
+                let _ = self.model.inverse_dynamics(qm, qdm, &vec![0.0; n], &mut self.buf);
+                let ma = &self.mq * DVector::from_column_slice(&a);
+                for i in 0..n {
+                    tau[i] = ma[i] + self.buf[i];
+                }
+            }
+        }
+        for (i, j) in plant.joints().iter().enumerate() {
+            if !j.drive.actuated {
+                tau[i] = 0.0;
+            }
+        }
+        tau
+    }
+}
+
+impl Plant<'_> {
+    /// Integrates one control period from `t` with the torque `applied` held: `substeps` steps of
+    /// the classical Runge–Kutta method, contacts switched at substep midpoints.
+    fn integrate_period(&mut self, scenario: &Scenario, t: Real, applied: &[Real], q: &mut [Real], qd: &mut [Real]) {
+        let n = q.len();
+        let h = scenario.control_dt / scenario.substeps as Real;
+        for sub in 0..scenario.substeps {
+            let ts = t + sub as Real * h;
+            // Contacts are switched at substep boundaries: evaluated at the substep's midpoint.
+            let tc = ts + h / 2.0;
+            let add = |x: &[Real], dx: &[Real], s: Real| x.iter().zip(dx).map(|(a, b)| a + s * b).collect::<Vec<_>>();
+            let k1v = self.qdd(q, qd, applied, &scenario.contacts, tc);
+            let k1q = qd.to_vec();
+            let (q2, v2) = (add(q, &k1q, h / 2.0), add(qd, &k1v, h / 2.0));
+            let k2v = self.qdd(&q2, &v2, applied, &scenario.contacts, tc);
+            let (q3, v3) = (add(q, &v2, h / 2.0), add(qd, &k2v, h / 2.0));
+            let k3v = self.qdd(&q3, &v3, applied, &scenario.contacts, tc);
+            let (q4, v4) = (add(q, &v3, h), add(qd, &k3v, h));
+            let k4v = self.qdd(&q4, &v4, applied, &scenario.contacts, tc);
+            for i in 0..n {
+                q[i] += h / 6.0 * (k1q[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+                qd[i] += h / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
+            }
+        }
+    }
+}
+
+/// Runs `scenario` on `plant` (the true robot), with the controller computed on `controller_model`
+/// (the robot as the controller knows it; pass a copy of `plant` for an exact model).
+///
+/// # Errors
+/// Inconsistent vector lengths, a non-positive period, a contact/fault on a missing joint, or a
+/// run that diverges.
+pub fn simulate(plant: &Robot, controller_model: &Robot, scenario: &Scenario) -> Result<Vec<Sample>, ScenarioError> {
+    let n = plant.dof();
+    let (kp, kd) = check(plant, controller_model, scenario)?;
+    let mut control = ControlLaw {
+        law: &scenario.controller,
+        kp,
+        kd,
+        model: RuntimeDynamics::new(controller_model.clone()),
+        mq: DMatrix::zeros(n, n),
+        buf: DVector::zeros(n),
+    };
     let mut p = Plant {
         robot: plant,
         data: Data::new(plant),
@@ -295,11 +450,8 @@ pub fn simulate(plant: &Robot, controller_model: &Robot, scenario: &Scenario) ->
     };
     let mut rng = SplitMix64::new(scenario.sensors.seed);
     let steps = (scenario.duration / scenario.control_dt).round() as usize;
-    let h = scenario.control_dt / scenario.substeps as Real;
     let (mut q, mut qd) = (scenario.q0.clone(), scenario.qd0.clone());
     let mut out = Vec::with_capacity(steps + 1);
-    let mut mq = DMatrix::zeros(n, n);
-    let mut buf = DVector::zeros(n);
     for k in 0..=steps {
         // Rounded to the nanosecond so that logged times read as written (1.501, not 1.5010000000000001).
         let t = (k as Real * scenario.control_dt * 1e9).round() / 1e9;
@@ -311,31 +463,7 @@ pub fn simulate(plant: &Robot, controller_model: &Robot, scenario: &Scenario) ->
         }
         let qdm: Vec<Real> = qd.iter().map(|v| v + s.qd_noise * rng.normal()).collect();
         // Control (on measurements, with the controller's model).
-        let (qdes, qddes, qdddes) = scenario.reference.at(t, n);
-        let mut tau = vec![0.0; n];
-        match &scenario.controller {
-            Controller::PdGravity { .. } => {
-                let _ = model.gravity(&qm, &mut buf);
-                for i in 0..n {
-                    tau[i] = kp[i] * (qdes[i] - qm[i]) + kd[i] * (qddes[i] - qdm[i]) + buf[i];
-                }
-            }
-            Controller::ComputedTorque { .. } => {
-                let a: Vec<Real> =
-                    (0..n).map(|i| qdddes[i] + kp[i] * (qdes[i] - qm[i]) + kd[i] * (qddes[i] - qdm[i])).collect();
-                let _ = model.mass_matrix(&qm, &mut mq);
-                let _ = model.inverse_dynamics(&qm, &qdm, &vec![0.0; n], &mut buf);
-                let ma = &mq * DVector::from_column_slice(&a);
-                for i in 0..n {
-                    tau[i] = ma[i] + buf[i];
-                }
-            }
-        }
-        for (i, j) in plant.joints().iter().enumerate() {
-            if !j.drive.actuated {
-                tau[i] = 0.0;
-            }
-        }
+        let tau = control.torque(plant, &qm, &qdm, &scenario.reference.at(t, n));
         // Faults act between the command and the joint.
         let mut applied = tau.clone();
         for f in scenario.faults.iter().filter(|f| t >= f.start) {
@@ -358,33 +486,12 @@ pub fn simulate(plant: &Robot, controller_model: &Robot, scenario: &Scenario) ->
         });
         if let Some(i) = q.iter().chain(&qd).position(|v| !v.is_finite() || v.abs() > 1e6) {
             let joint = plant.joints().get(i % n).map_or("?", |j| j.name.as_str());
-            return err(format!(
-                "the simulation diverged at t = {t} s (joint \"{joint}\"): the controller gains are too high for the \
-                 control period or the robot's inertia (try lower kp/kd, a shorter control_dt or more substeps)"
-            ));
+            return Err(ScenarioError::Diverged { t, joint: joint.into() });
         }
         if k == steps {
             break;
         }
-        // Integrate one control period with the torque held.
-        for sub in 0..scenario.substeps {
-            let ts = t + sub as Real * h;
-            // Contacts are switched at substep boundaries: evaluated at the substep's midpoint.
-            let tc = ts + h / 2.0;
-            let add = |x: &[Real], dx: &[Real], s: Real| x.iter().zip(dx).map(|(a, b)| a + s * b).collect::<Vec<_>>();
-            let k1v = p.qdd(&q, &qd, &applied, &scenario.contacts, tc);
-            let k1q = qd.clone();
-            let (q2, v2) = (add(&q, &k1q, h / 2.0), add(&qd, &k1v, h / 2.0));
-            let k2v = p.qdd(&q2, &v2, &applied, &scenario.contacts, tc);
-            let (q3, v3) = (add(&q, &v2, h / 2.0), add(&qd, &k2v, h / 2.0));
-            let k3v = p.qdd(&q3, &v3, &applied, &scenario.contacts, tc);
-            let (q4, v4) = (add(&q, &v3, h), add(&qd, &k3v, h));
-            let k4v = p.qdd(&q4, &v4, &applied, &scenario.contacts, tc);
-            for i in 0..n {
-                q[i] += h / 6.0 * (k1q[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
-                qd[i] += h / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
-            }
-        }
+        p.integrate_period(scenario, t, &applied, &mut q, &mut qd);
     }
     Ok(out)
 }
