@@ -12,7 +12,8 @@ use resgen_codegen::passes::schedule::schedule;
 use resgen_codegen::{CrateOptions, GeneratedCrate, generate, source_label};
 use resgen_runtime::Robot;
 use resgen_runtime::parse::{LoadOptions, load};
-use resgen_runtime::sample_models::{SplitMix64, TreeOptions, random_state, random_tree};
+use resgen_runtime::rng::SplitMix64;
+use resgen_runtime::sample_models::{TreeOptions, random_state, random_tree};
 use resgen_runtime::spatial::Real;
 
 /// Seed of the benchmark states.

@@ -14,7 +14,8 @@ use std::path::Path;
 use resgen_runtime::Robot;
 use resgen_runtime::eval::{Report, Samples, State, report};
 use resgen_runtime::parse::LoadOptions;
-use resgen_runtime::sample_models::{SplitMix64, random_state};
+use resgen_runtime::rng::SplitMix64;
+use resgen_runtime::sample_models::random_state;
 use resgen_runtime::spatial::Real;
 use serde_json::Value;
 
@@ -248,7 +249,7 @@ pub fn run(
         None => e,
     })?;
 
-    let runtime = report(robot, &all)?;
+    let runtime = report(robot, &all).map_err(|e| e.to_string())?;
     let program = crate::ondemand::build(robot, robot_file, options)?;
     let json = program.run(&all)?;
     crate::eval::check_generated(&json, robot, all.samples.len(), "compare")?;

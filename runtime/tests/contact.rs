@@ -626,7 +626,7 @@ fn noisy_run(
     let robot = yumi();
     let b = 5;
     let shapes = cylinders(&robot, b);
-    let mut rng = resgen_runtime::sample_models::SplitMix64::new(1000 + seed);
+    let mut rng = resgen_runtime::rng::SplitMix64::new(1000 + seed);
     let (p, _, fb) = side_contact(
         &shapes[0],
         rng.uniform(0.0, 2.0 * PI),

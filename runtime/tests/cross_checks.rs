@@ -7,7 +7,8 @@ use nalgebra::{DMatrix, DVector};
 use resgen_runtime::Robot;
 use resgen_runtime::algorithms::{Data, coriolis, crba, energy, fk, jacobian, rnea};
 use resgen_runtime::parse::{LoadOptions, load};
-use resgen_runtime::sample_models::{SplitMix64, TreeOptions, random_state, random_tree};
+use resgen_runtime::rng::SplitMix64;
+use resgen_runtime::sample_models::{TreeOptions, random_state, random_tree};
 use resgen_runtime::spatial::{Force, Vec3};
 
 const STATES: usize = 12;

@@ -5,7 +5,7 @@
 use nalgebra::Matrix4;
 use resgen_runtime::algorithms::{Data, energy, fk};
 use resgen_runtime::parse::dh;
-use resgen_runtime::sample_models::SplitMix64;
+use resgen_runtime::rng::SplitMix64;
 
 fn rx(a: f64) -> Matrix4<f64> {
     let (s, c) = a.sin_cos();

@@ -16,7 +16,8 @@ use resgen_runtime::observers::velocity::{
     VelocityObserverConfig, theorem1_gain,
 };
 use resgen_runtime::parse::{LoadOptions, load};
-use resgen_runtime::sample_models::{SplitMix64, random_state};
+use resgen_runtime::rng::SplitMix64;
+use resgen_runtime::sample_models::random_state;
 use resgen_runtime::sim::{Contact, Controller, Reference, Sample, Scenario, Sensors, simulate};
 use resgen_runtime::spatial::{Real, Transform, Vec3};
 use resgen_runtime::{Dynamics, Robot, RuntimeDynamics};

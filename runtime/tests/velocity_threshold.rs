@@ -9,7 +9,7 @@ use resgen_runtime::observers::velocity_threshold::{
 };
 use resgen_runtime::observers::{Friction, ObserverError};
 use resgen_runtime::parse::{LoadOptions, load_description};
-use resgen_runtime::sample_models::SplitMix64;
+use resgen_runtime::rng::SplitMix64;
 use resgen_runtime::sim::{Contact, Controller, Reference, Sample, Scenario, Sensors, simulate, with_model_error};
 use resgen_runtime::{Robot, RuntimeDynamics};
 

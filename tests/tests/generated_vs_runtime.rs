@@ -4,7 +4,8 @@
 use nalgebra::{DMatrix, DVector};
 use resgen_runtime::algorithms::{Data, fk, jacobian};
 use resgen_runtime::parse::{LoadOptions, load};
-use resgen_runtime::sample_models::{SplitMix64, random_state};
+use resgen_runtime::rng::SplitMix64;
+use resgen_runtime::sample_models::random_state;
 use resgen_runtime::spatial::Vec3;
 use resgen_runtime::{Dynamics, Robot, RuntimeDynamics};
 use resgen_tests::{GENERATED, robot_path};

@@ -320,7 +320,7 @@ impl Reader<'_> {
 
 #[cfg(test)]
 mod tests {
-    use crate::sample_models::SplitMix64;
+    use crate::rng::SplitMix64;
 
     /// serde_json (with `float_roundtrip`) writes the shortest representation and reads it back
     /// correctly rounded: every finite `f64` survives a file, bit for bit.

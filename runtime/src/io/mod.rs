@@ -1,6 +1,7 @@
-//! Files the observers read and write: joint logs (CSV, the format of `DESIGN.md`) and simulation
-//! scenarios.
-//! Calibrated velocity thresholds (JSON): [`calibration`].
+//! Files of the runtime: joint logs (CSV, the format of `DESIGN.md`), simulation scenarios
+//! (TOML, JSON) and calibrated velocity thresholds (JSON, [`calibration`]). The dependency runs
+//! one way: `io` reads into and writes from the simulator's and the observers' types
+//! ([`crate::sim`], [`crate::observers`]), which know nothing of files.
 
 pub mod calibration;
 pub mod log;

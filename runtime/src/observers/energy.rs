@@ -12,9 +12,10 @@
 //! `½ (q̇_{k−1} + q̇_k)ᵀ τ_{k−1}` (exact) or `q̇_{k−1}ᵀ τ_{k−1}` (Euler), minus the friction power.
 
 use super::momentum::Discretization;
-use super::{Friction, ObserverError, check_finite};
-use crate::algorithms::check_len;
+use super::{Friction, ObserverError};
 use crate::dynamics::Dynamics;
+use crate::dynamics::check_finite;
+use crate::dynamics::check_len;
 use crate::spatial::Real;
 
 /// The energy observer (see the [module docs](self)).

@@ -16,7 +16,7 @@
 //! Every step is allocation-free and `O(1)` in time; a non-finite input is reported as an
 //! [`ObserverError`] and leaves the observer's state as it was; `reset` restarts it. Observers take
 //! a dynamics model and samples, never files: calibrated thresholds are read and written by
-//! [`crate::io::calibration`]. [`momentum::MomentumObserver`] shows one observer step.
+//! `io::calibration` (feature `io`). [`momentum::MomentumObserver`] shows one observer step.
 
 pub mod contact;
 pub mod energy;
@@ -27,7 +27,7 @@ pub mod threshold;
 pub mod velocity;
 pub mod velocity_threshold;
 
-use crate::algorithms::DimensionError;
+use crate::dynamics::{DimensionError, NonFinite};
 use crate::spatial::Real;
 
 /// Why an observer step was refused (the state is unchanged).
@@ -49,10 +49,9 @@ pub enum ObserverError {
     },
 }
 
-pub(crate) fn check_finite(input: &'static str, x: &[Real]) -> Result<(), ObserverError> {
-    match x.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(ObserverError::NonFinite { input, index }),
-        None => Ok(()),
+impl From<NonFinite> for ObserverError {
+    fn from(e: NonFinite) -> Self {
+        ObserverError::NonFinite { input: e.input, index: e.index }
     }
 }
 

@@ -27,10 +27,11 @@
 
 use nalgebra::DVector;
 
-use super::{Friction, ObserverError, check_finite};
+use super::{Friction, ObserverError};
 use crate::Robot;
-use crate::algorithms::check_len;
 use crate::dynamics::Dynamics;
+use crate::dynamics::check_finite;
+use crate::dynamics::check_len;
 use crate::spatial::Real;
 
 /// How the residual's integral is discretized (see the [module docs](self)).

@@ -8,10 +8,11 @@ use nalgebra::Vector6;
 use super::line::{LineOfAction, intersect};
 use super::solve::{InverseConfig, InverseInfo, NormalEquations, damped_solve3, damped_solve6, normal_equations_from};
 use super::{ContactError, ContactPoint};
-use crate::algorithms::check_len;
+use crate::dynamics::check_finite;
+use crate::dynamics::check_len;
 use crate::dynamics::{Dynamics, check_body};
 use crate::model::Collision;
-use crate::observers::{ObserverError, check_finite};
+use crate::observers::ObserverError;
 use crate::spatial::{Real, Transform, Vec3};
 
 /// The contact wrench at a body's origin, `F̂_i = (J_iᵀ)^# r` (world axes).

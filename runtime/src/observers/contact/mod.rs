@@ -100,3 +100,9 @@ impl From<DimensionError> for ContactError {
         ContactError::Input(ObserverError::Dimension(e))
     }
 }
+
+impl From<crate::dynamics::NonFinite> for ContactError {
+    fn from(e: crate::dynamics::NonFinite) -> Self {
+        ContactError::Input(e.into())
+    }
+}

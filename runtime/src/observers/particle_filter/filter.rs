@@ -6,14 +6,15 @@ use nalgebra::DMatrix;
 
 use super::fit::fit;
 use super::{CpfConfig, CpfEstimate, EstimateMode, ForceConstraint, MAX_CONE_EDGES, Particle};
-use crate::algorithms::check_len;
+use crate::dynamics::check_finite;
+use crate::dynamics::check_len;
 use crate::dynamics::{Dynamics, check_body};
 use crate::model::Collision;
+use crate::observers::ObserverError;
 use crate::observers::contact::{
     ContactError, Localization, bounding_radius, is_supported, normal_equations_from, project_to_surface,
 };
-use crate::observers::{ObserverError, check_finite};
-use crate::sample_models::SplitMix64;
+use crate::rng::SplitMix64;
 use crate::spatial::{Real, Vec3};
 
 /// Contact particle filter on one body (see the [module docs](super)).

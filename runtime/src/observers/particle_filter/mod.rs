@@ -31,7 +31,7 @@
 //! The configuration and the results are defined here; `filter.rs` holds
 //! [`ContactParticleFilter`], `fit.rs` the force fits of step 2 under each [`ForceConstraint`].
 //!
-//! Randomness comes from a seeded [`SplitMix64`](crate::sample_models::SplitMix64), so a run is reproducible. After construction,
+//! Randomness comes from a seeded [`SplitMix64`](crate::rng::SplitMix64), so a run is reproducible. After construction,
 //! [`initialize`](ContactParticleFilter::initialize) and `update` allocate nothing.
 
 mod filter;

@@ -4,9 +4,10 @@
 use nalgebra::DVector;
 
 use super::VelocityEstimator;
-use crate::algorithms::check_len;
 use crate::dynamics::Dynamics;
-use crate::observers::{ObserverError, check_finite};
+use crate::dynamics::check_finite;
+use crate::dynamics::check_len;
+use crate::observers::ObserverError;
 use crate::spatial::Real;
 
 /// The baseline: numerical differentiation of the measured positions, the backward difference

@@ -4,10 +4,12 @@
 use nalgebra::DMatrix;
 
 use crate::Robot;
-use crate::algorithms::check_len;
 use crate::dynamics::Dynamics;
-use crate::observers::{ObserverError, check_finite};
-use crate::sample_models::{SplitMix64, random_state};
+use crate::dynamics::check_finite;
+use crate::dynamics::check_len;
+use crate::observers::ObserverError;
+use crate::rng::SplitMix64;
+use crate::sample_models::random_state;
 use crate::spatial::Real;
 
 /// Workspace bounds of the model entering Theorem 1, estimated from sampled configurations.

@@ -6,9 +6,10 @@ use nalgebra::{DMatrix, DVector};
 
 use super::VelocityEstimator;
 use crate::Robot;
-use crate::algorithms::check_len;
 use crate::dynamics::Dynamics;
-use crate::observers::{Friction, ObserverError, check_finite};
+use crate::dynamics::check_finite;
+use crate::dynamics::check_len;
+use crate::observers::{Friction, ObserverError};
 use crate::spatial::Real;
 
 /// Time integration of the observer over one (sub)step (see the [module docs](super)).
@@ -163,7 +164,7 @@ impl Model {
             out[i] = tau[i] - self.c[i] - self.g[i] - friction[i].torque(x[i]);
         }
         cholesky_solve_in_place(&self.l, out);
-        check_finite("model acceleration", out.as_slice())
+        Ok(check_finite("model acceleration", out.as_slice())?)
     }
 }
 

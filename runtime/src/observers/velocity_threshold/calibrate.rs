@@ -5,9 +5,10 @@ use nalgebra::{DMatrix, DVector};
 
 use super::thresholds::{MAX_BIN_INDEX, MAX_BINS};
 use super::{JointThresholds, Lowpass, VelocityBin, VelocityThresholdError, VelocityThresholds, compensate, positive};
-use crate::algorithms::check_len;
+use crate::dynamics::check_finite;
+use crate::dynamics::check_len;
+use crate::observers::ObserverError;
 use crate::observers::momentum::{Discretization, MomentumConfig};
-use crate::observers::{ObserverError, check_finite};
 use crate::spatial::Real;
 
 /// Filtered regressors below this magnitude are dropped (they are ≤ 1 by construction).

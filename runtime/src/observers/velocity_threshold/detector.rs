@@ -2,8 +2,9 @@
 //! the rule (30) with the thresholds `LT`, `UT` of eqs. (31)–(32).
 
 use super::{Lowpass, VelocityThresholds, compensate};
-use crate::algorithms::check_len;
-use crate::observers::{ObserverError, check_finite};
+use crate::dynamics::check_finite;
+use crate::dynamics::check_len;
+use crate::observers::ObserverError;
 use crate::spatial::Real;
 
 impl VelocityThresholds {

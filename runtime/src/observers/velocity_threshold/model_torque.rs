@@ -2,9 +2,10 @@
 //! residual and the observer's inputs.
 
 use super::{Lowpass, positive};
-use crate::algorithms::check_len;
+use crate::dynamics::check_finite;
+use crate::dynamics::check_len;
 use crate::observers::momentum::MomentumConfig;
-use crate::observers::{Friction, ObserverError, check_finite};
+use crate::observers::{Friction, ObserverError};
 use crate::spatial::Real;
 
 /// `ĥ(t)` of seed 004, eq. (22): the observer's low-pass filter applied to the model torque
