@@ -98,3 +98,28 @@ fn symbolic_quantities_match_the_runtime() {
         }
     }
 }
+
+/// DESIGN principle 1: the symbolic derivation reads only the runtime's model types (the robot,
+/// its joints, spatial constants), never its numeric algorithms, so that agreement with them in
+/// the test above is evidence, not a tautology.
+#[test]
+fn the_derivation_never_calls_the_numeric_algorithms() {
+    const ALLOWED: [&str; 3] = ["resgen_runtime::Robot", "resgen_runtime::model::", "resgen_runtime::spatial::"];
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/src/model");
+    let mut files = 0;
+    for entry in std::fs::read_dir(dir).expect("src/model") {
+        let path = entry.expect("directory entry").path();
+        let text = std::fs::read_to_string(&path).expect("read");
+        files += 1;
+        for (at, _) in text.match_indices("resgen_runtime::") {
+            let rest = &text[at..];
+            assert!(
+                ALLOWED.iter().any(|a| rest.starts_with(a)),
+                "{}: uses {} (only the model types may be used here)",
+                path.display(),
+                rest.lines().next().unwrap_or(rest)
+            );
+        }
+    }
+    assert!(files >= 6, "src/model has {files} files");
+}
