@@ -432,6 +432,27 @@ fn negations_bound_to_temporaries(g: &Graph, outputs: &[ExprId]) -> usize {
         .count()
 }
 
+/// The extra `-x` of negations printed in place at several uses that are not operands of a `+`
+/// (several outputs, or operands of `*`): [`count`] counts such a negation once, as the one
+/// operation of the graph that it is, while the printed text repeats it at each of those uses.
+fn negations_repeated_in_print(g: &Graph, outputs: &[ExprId]) -> usize {
+    let s = schedule(g, outputs);
+    let top = s.binding.len();
+    let mut uses_not_by_add = vec![0usize; top];
+    for &o in outputs {
+        uses_not_by_add[o.index()] += 1;
+    }
+    for (i, n) in g.nodes()[..top].iter().enumerate() {
+        if s.binding[i] != Binding::Dead && !matches!(n, Node::Add(..)) {
+            n.children().for_each(|c| uses_not_by_add[c.index()] += 1);
+        }
+    }
+    (0..top)
+        .filter(|&i| s.binding[i] == Binding::Inline && matches!(g.nodes()[i], Node::Neg(_)))
+        .map(|i| uses_not_by_add[i].saturating_sub(1))
+        .sum()
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(400))]
 
@@ -519,10 +540,11 @@ proptest! {
         prop_assert_eq!(reachable_ops(&g, &outputs), ops, "count differs from the reachable nodes");
         prop_assert_eq!(ops.divisions, 0);
         // The printed operators: one more addition per negation that count calls absorbed but the
-        // printer binds to a temporary (`let t = -x;` used by several sums).
+        // printer binds to a temporary (`let t = -x;` used by several sums), and per repetition of
+        // a negation that the printer writes in place at several uses outside sums (`[-t1, -t1]`).
         let printed = printed_ops(&f);
         let mut expected = ops;
-        expected.additions += negations_bound_to_temporaries(&g, &outputs);
+        expected.additions += negations_bound_to_temporaries(&g, &outputs) + negations_repeated_in_print(&g, &outputs);
         prop_assert_eq!(printed, expected, "printed operators differ from count");
     }
 
