@@ -1,5 +1,6 @@
 //! `resgen generate`: writes a robot's crate (`Cargo.toml`, `src/lib.rs`) with
-//! [`resgen_codegen::generate`], only rewriting files whose bytes change.
+//! [`resgen_codegen::generate`] and [`GeneratedCrate::write_to`], which rewrites only the files
+//! whose bytes change.
 //!
 //! The crate's optional `resgen-runtime` dependency points at the runtime crate of the source tree
 //! this binary was built from, by a path relative to the output directory. A crate written directly
@@ -9,7 +10,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use resgen_codegen::{CrateOptions, GeneratedCrate, source_label, write_if_changed};
+use resgen_codegen::{CrateOptions, GeneratedCrate, WrittenFiles, source_label};
 use resgen_runtime::Robot;
 use resgen_runtime::spatial::Real;
 
@@ -90,10 +91,8 @@ pub fn label(robot_file: &Path, locks: &[(String, Real)]) -> String {
 pub struct Written {
     /// The generated crate.
     pub krate: GeneratedCrate,
-    /// Whether `Cargo.toml` changed.
-    pub cargo_toml_changed: bool,
-    /// Whether `src/lib.rs` changed.
-    pub lib_rs_changed: bool,
+    /// Which of its files changed (and were written).
+    pub files: WrittenFiles,
     /// Seconds spent deriving and emitting.
     pub seconds: f64,
 }
@@ -125,11 +124,8 @@ pub fn write_crate(
     let start = Instant::now();
     let krate = resgen_codegen::generate(robot, &options).map_err(|e| e.to_string())?;
     let seconds = start.elapsed().as_secs_f64();
-    let cargo_toml_changed =
-        write_if_changed(&dir.join("Cargo.toml"), krate.cargo_toml.as_bytes()).map_err(|e| e.to_string())?;
-    let lib_rs_changed =
-        write_if_changed(&dir.join("src").join("lib.rs"), krate.lib_rs.as_bytes()).map_err(|e| e.to_string())?;
-    Ok(Written { krate, cargo_toml_changed, lib_rs_changed, seconds })
+    let files = krate.write_to(dir).map_err(|e| e.to_string())?;
+    Ok(Written { krate, files, seconds })
 }
 
 /// `resgen generate`: writes the crate and returns the summary for stderr (one line, then the
@@ -155,8 +151,8 @@ pub fn run(
         robot.dof(),
         w.krate.package,
         out.display(),
-        state(w.cargo_toml_changed),
-        state(w.lib_rs_changed),
+        state(w.files.cargo_toml),
+        state(w.files.lib_rs),
         w.seconds,
     );
     text.push_str(&crate::ops::render(&w.krate.ops));

@@ -1,16 +1,15 @@
 //! Operation counts of the generated functions, as a table (`resgen info --ops`, `resgen generate`).
 //!
 //! The counts are those of the emitted straight-line code, as the code generator's scheduler sees
-//! them (`resgen_codegen::passes::count`): additions and subtractions, multiplications, divisions,
-//! sines and cosines. The dynamics functions get one row each; the per-frame and per-body kinematics
-//! functions (their names carry the frame or body in brackets, `frame_pose[tool0]`) one summary row
-//! per kind.
+//! them (`resgen_codegen::passes::count`) and as [`resgen_codegen::GeneratedCrate::ops`] carries
+//! them: additions and subtractions, multiplications, divisions, sines and cosines. The dynamics
+//! functions get one row each; the per-frame and per-body kinematics functions (their names carry
+//! the frame or body in brackets, `frame_pose[tool0]`) one summary row per kind.
 
 use std::fmt::Write;
 
-use resgen_codegen::emit::krate::{Mode, OpTable, lib_rs};
-use resgen_codegen::model::{Selection, derive};
 use resgen_codegen::passes::count::OpCount;
+use resgen_codegen::{CrateOptions, OpTable};
 use resgen_runtime::Robot;
 
 use crate::info::{Align, table};
@@ -29,14 +28,16 @@ pub const MAIN_FUNCTIONS: [&str; 10] = [
     "residual_terms",
 ];
 
-/// Derives and emits `robot`'s crate in memory (nothing is written) and returns its op counts.
+/// Generates `robot`'s crate in memory (nothing is written) and returns its op counts.
 ///
 /// # Errors
-/// When the emitted code does not parse (a bug in the code generator).
+/// When the emitted code does not parse (a bug in the code generator; the message names the robot).
 pub fn derive_ops(robot: &Robot) -> Result<OpTable, String> {
-    let d = derive(robot, Selection::default());
-    let src = lib_rs(robot, &d, "", Mode::Crate).map_err(|e| format!("robot \"{}\": {e}", robot.name()))?;
-    Ok(src.ops)
+    // The counts do not depend on the header label, the runtime path or the package name.
+    let options =
+        CrateOptions { source_label: String::new(), runtime_path: String::new(), package: None, standalone: false };
+    let krate = resgen_codegen::generate(robot, &options).map_err(|e| e.to_string())?;
+    Ok(krate.ops)
 }
 
 /// Renders the op-count table: one row per dynamics function, then one summary row per kind of

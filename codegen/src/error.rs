@@ -1,27 +1,62 @@
 //! Errors of the code generator.
 
-/// Why a crate could not be generated.
+use std::path::PathBuf;
+
+/// Why a crate or a build-script module could not be generated.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum CodegenError {
-    /// The robot file could not be read or modelled (the message names the file and element).
+    /// The robot file could not be read or modelled.
+    ///
+    /// Occurs in [`Builder::generate`](crate::Builder::generate) for a missing file, a malformed
+    /// URDF, DH/MDH table or `.par` file, or an inconsistent model; the message names the file and
+    /// the element at fault. Fix the robot file (or the path given to
+    /// [`Builder::robot`](crate::Builder::robot)).
     #[error(transparent)]
     Model(#[from] resgen_runtime::ModelError),
-    /// Writing the output failed.
+    /// A file or directory of the output could not be written.
     ///
-    /// Check that the output directory is writable.
-    #[error("{path}: cannot write: {source}")]
+    /// Occurs in [`GeneratedCrate::write_to`](crate::GeneratedCrate::write_to),
+    /// [`write_if_changed`](crate::write_if_changed) and [`Builder::generate`](crate::Builder::generate).
+    /// Check that the output directory is writable and that no file stands where a directory must go.
+    #[error("{}: cannot write: {source}", path.display())]
     Io {
         /// The file or directory.
-        path: String,
+        path: PathBuf,
         /// The underlying error.
         #[source]
         source: std::io::Error,
     },
-    /// The emitted code did not parse (a bug in resgen: please report it with the robot file).
-    #[error("internal error: emitted code does not parse: {0}")]
-    Emit(String),
-    /// A required option is missing.
-    #[error("{0}")]
-    Config(String),
+    /// The emitted code did not parse.
+    ///
+    /// Never occurs for a valid model: it is a bug in resgen's emitter. Please report it with the
+    /// robot file.
+    #[error(
+        "internal error: the code emitted for robot \"{robot}\" does not parse: {message} (please report this bug with the robot file)"
+    )]
+    Emit {
+        /// Name of the robot.
+        robot: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// [`Builder::generate`](crate::Builder::generate) has no output directory: neither
+    /// [`Builder::out_dir`](crate::Builder::out_dir) was called nor is `OUT_DIR` set.
+    ///
+    /// Cargo sets `OUT_DIR` only for build scripts; outside `build.rs` (in a test or a tool), call
+    /// `.out_dir(dir)`.
+    #[error("OUT_DIR is not set: call out_dir(..) outside build.rs")]
+    MissingOutDir,
+    /// [`Builder::lock`](crate::Builder::lock) or [`Builder::param`](crate::Builder::param) was
+    /// called before any [`Builder::robot`](crate::Builder::robot), so there is no robot it applies to.
+    ///
+    /// Reported by [`Builder::generate`](crate::Builder::generate). Add the robot file first; a
+    /// lock or parameter applies to the robot added last.
+    #[error("Builder::{option}(\"{name}\", ..) was called before any Builder::robot(..): add the robot file first")]
+    MissingRobot {
+        /// `lock` or `param`.
+        option: &'static str,
+        /// The joint or parameter name given.
+        name: String,
+    },
 }

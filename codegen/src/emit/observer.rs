@@ -17,6 +17,7 @@ pub fn tokens(robot: &Robot) -> TokenStream {
     let fv: Vec<TokenStream> = robot.joints().iter().map(|j| float_lit(j.drive.viscous_friction)).collect();
     let fc: Vec<TokenStream> = robot.joints().iter().map(|j| float_lit(j.drive.coulomb_friction)).collect();
     let act: Vec<bool> = robot.joints().iter().map(|j| j.drive.actuated).collect();
+    let methods = methods();
     quote! {
         /// Viscous friction coefficients per joint, from the robot file.
         pub const FRICTION_VISCOUS: [f64; DOF] = [#(#fv),*];
@@ -53,6 +54,14 @@ pub fn tokens(robot: &Robot) -> TokenStream {
             FRICTION_VISCOUS[i] * qd + FRICTION_COULOMB[i] * s
         }
 
+        #methods
+    }
+}
+
+/// `impl ResidualObserver`: construction, reset, the residuals, and the step (the exact
+/// discretization of both residuals, on the generated `residual_terms` and `potential_energy`).
+fn methods() -> TokenStream {
+    quote! {
         impl ResidualObserver {
             /// Observer with momentum gains `gains` (1/s), energy gain `energy_gain` (1/s), sample
             /// time `dt` (s), subtracting the friction model when `friction` is true. `None` when a

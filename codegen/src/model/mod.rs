@@ -3,7 +3,7 @@
 //! These are deliberately *not* the runtime's recursive algorithms (DESIGN principle 1): nothing
 //! here calls `resgen_runtime`'s numeric algorithms, only its model types are read. They follow the
 //! Lagrangian route of Siciliano, Sciavicco, Villani, Oriolo, *Robotics: Modelling, Planning and
-//! Control* (2009), ch. 7. [`derive`] runs the steps in this order on one graph, each in its own
+//! Control* (2009), ch. 7. [`derive()`] runs the steps in this order on one graph, each in its own
 //! file:
 //!
 //! 1. `kinematics.rs` — symbolic products of the joint transforms, `world_x_i = world_x_p ·

@@ -1,0 +1,96 @@
+//! The state shared by the emitters of one crate (the derivation and the operation counts of the
+//! functions emitted so far) and the nalgebra literals they build from a function's outputs.
+
+use proc_macro2::{Ident, Span, TokenStream};
+use quote::quote;
+
+use super::OpTable;
+use crate::emit::rust::{Body, body, float_lit};
+use crate::ir::{ExprId, VarId};
+use crate::model::sym::STransform;
+use crate::model::{Derivation, SJacobian};
+
+/// An identifier (the callers pass valid ones: fixed names, or names with a numeric suffix).
+pub(super) fn ident(s: &str) -> Ident {
+    Ident::new(s, Span::call_site())
+}
+
+/// One crate's derivation and the operation counts of its functions, in emission order.
+pub(super) struct Ctx<'a> {
+    /// The derivation every function body is scheduled from.
+    pub d: &'a Derivation,
+    /// Operation counts of the functions emitted so far.
+    pub ops: OpTable,
+}
+
+impl Ctx<'_> {
+    /// The variables of the named input arrays (`q`, `qd`, `qdd`, `point`).
+    fn inputs(&self, arrays: &[&str]) -> Vec<(Ident, Vec<VarId>)> {
+        arrays
+            .iter()
+            .map(|a| {
+                let vars = match *a {
+                    "q" => self.d.q.clone(),
+                    "qd" => self.d.qd.clone(),
+                    "qdd" => self.d.qdd.clone(),
+                    _ => self.d.point.to_vec(),
+                };
+                (ident(a), vars)
+            })
+            .collect()
+    }
+
+    /// The straight-line body of function `name` computing `outputs` from the input `arrays`;
+    /// records its operation count under `name`.
+    pub fn body(&mut self, name: &str, outputs: &[ExprId], arrays: &[&str]) -> Body {
+        let b = body(&self.d.graph, outputs, &self.inputs(arrays));
+        self.ops.push((name.to_string(), b.ops));
+        b
+    }
+}
+
+/// `SMatrix` literal from row-major entries.
+pub(super) fn matrix_expr(rows: usize, cols: usize, entries: &[TokenStream]) -> TokenStream {
+    let columns = (0..cols).map(|c| {
+        let col = (0..rows).map(|r| &entries[r * cols + c]);
+        quote!([#(#col),*])
+    });
+    quote!(SMatrix::from_array_storage(ArrayStorage([#(#columns),*])))
+}
+
+/// `SVector` literal from its entries.
+pub(super) fn vector_expr(entries: &[TokenStream]) -> TokenStream {
+    quote!(SVector::from_array_storage(ArrayStorage([[#(#entries),*]])))
+}
+
+/// The 12 outputs of a pose: rotation row-major, then translation.
+pub(super) fn pose_outputs(x: &STransform) -> Vec<ExprId> {
+    x.rot.iter().flatten().chain(x.trans.iter()).copied().collect()
+}
+
+/// Matrix4 from 12 outputs (rotation row-major, then translation).
+pub(super) fn pose_expr(o: &[TokenStream]) -> TokenStream {
+    let (z, one) = (float_lit(0.0), float_lit(1.0));
+    let rows = [
+        [o[0].clone(), o[1].clone(), o[2].clone(), o[9].clone()],
+        [o[3].clone(), o[4].clone(), o[5].clone(), o[10].clone()],
+        [o[6].clone(), o[7].clone(), o[8].clone(), o[11].clone()],
+        [z.clone(), z.clone(), z, one],
+    ];
+    let flat: Vec<TokenStream> = rows.into_iter().flatten().collect();
+    matrix_expr(4, 4, &flat)
+}
+
+/// The outputs of a Jacobian, column-major.
+pub(super) fn jacobian_outputs(j: &SJacobian) -> Vec<ExprId> {
+    j.iter().flatten().copied().collect()
+}
+
+/// Jacobian `SMatrix<6, N>` from column-major outputs.
+pub(super) fn jacobian_expr(n: usize, o: &[TokenStream]) -> TokenStream {
+    let columns = (0..n).map(|c| {
+        let col = &o[c * 6..c * 6 + 6];
+        quote!([#(#col),*])
+    });
+    quote!(SMatrix::from_array_storage(ArrayStorage([#(#columns),*])))
+}
