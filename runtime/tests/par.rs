@@ -141,9 +141,9 @@ fn planar_2r_matches_the_closed_form() {
 }
 
 #[test]
-fn the_verbatim_par_md_example_is_rejected_for_its_inertia_not_with_a_panic() {
-    // formats/par.md's example gives ZZ about the frame origin below m·c², i.e. a negative inertia
-    // about the CoM: the builder's physical-consistency check names the link.
+fn an_inertia_about_the_origin_below_m_c2_is_rejected_not_a_panic() {
+    // ZZ about the frame origin below m·c² is a negative inertia about the CoM: the builder's
+    // physical-consistency check names the link.
     let text = fixture("planar2r.par")
         .replace("YY = {0.225,0.1125}", "YY = {0,0}")
         .replace("ZZ = {0.225,0.1125}", "ZZ = {0.1,0.05}");

@@ -1,4 +1,4 @@
-//! openSYMORO `.par` robot files (format of `formats/par.md`).
+//! openSYMORO `.par` robot files (format of `docs/formats/par.md`).
 //!
 //! openSYMORO (W. Khalil, A. Vijayalingam, B. Khomutenko, I. Mukhanov, P. Lemoine, S. Briot,
 //! "OpenSYMORO: an open-source software package for symbolic modelling of robots", IEEE/ASME AIM
