@@ -102,9 +102,9 @@ fn residual_follows_the_first_order_response_to_a_contact() {
         let tol = if disc == Discretization::Exact { 0.01 } else { 0.05 };
         assert!(worst < tol * peak, "{disc:?}: deviation {worst} of peak {peak}");
         // Decoupled: joints after the contact body see nothing.
-        for k in 0..log.len() {
-            for i in 4..7 {
-                assert!(r[k][i].abs() < 2e-3, "r[{i}] = {} at t = {}", r[k][i], log[k].t);
+        for (rk, sample) in r.iter().zip(&log) {
+            for (i, ri) in rk.iter().enumerate().skip(4) {
+                assert!(ri.abs() < 2e-3, "r[{i}] = {ri} at t = {}", sample.t);
             }
         }
     }
