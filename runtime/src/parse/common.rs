@@ -1,19 +1,23 @@
 //! Pieces the parsers share: the default robot name and the check of 4×4 homogeneous transforms.
 
-use crate::ModelError;
-use crate::spatial::{Mat3, Real, Transform};
-
 /// The robot's name when the file gives none: the file's stem (`robot` if it has none).
 pub(crate) fn default_name(file: &str) -> String {
     std::path::Path::new(file).file_stem().and_then(|s| s.to_str()).unwrap_or("robot").to_string()
 }
 
+#[cfg(any(feature = "dh", feature = "par"))]
 /// A 4×4 row-major homogeneous transform with an orthonormal rotation and last row `0 0 0 1`.
 ///
 /// # Errors
 /// [`ModelError::Invalid`] on `key` when an entry is not finite or the matrix is not a rigid
 /// transform.
-pub(crate) fn homogeneous(file: &str, key: &str, m: &[[Real; 4]; 4]) -> Result<Transform, ModelError> {
+pub(crate) fn homogeneous(
+    file: &str,
+    key: &str,
+    m: &[[crate::spatial::Real; 4]; 4],
+) -> Result<crate::spatial::Transform, crate::ModelError> {
+    use crate::ModelError;
+    use crate::spatial::{Mat3, Transform};
     if m.iter().flatten().any(|v| !v.is_finite()) {
         return Err(ModelError::invalid(file, key, "the matrix has a non-finite entry", "give finite numbers"));
     }
