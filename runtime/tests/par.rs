@@ -382,7 +382,7 @@ fn expressions_comments_and_old_spellings() {
 fn malformed_or_unsupported_files_are_errors() {
     let base = fixture("planar2r.par");
     let cases: Vec<(String, &[&str])> = vec![
-        (base.replace("ant = {0,1}", "ant = {0,1"), &["line 11", "expected `,` or `}` in the list of `ant`"]),
+        (base.replace("ant = {0,1}", "ant = {0,1"), &["line 9", "expected `,` or `}` in the list of `ant`"]),
         (base.replace("G = {0,-9.81,0}\nZ = {1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1}", "G = {0,-9.81,0"), &["not closed"]),
         (base.replace("ant = {0,1}", "ant = 0,1}"), &["unexpected `,` after the value of `ant`"]),
         (base.replace("ant = {0,1}", "ant = {0,1}}"), &["without an opening `{`"]),
