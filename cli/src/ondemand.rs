@@ -29,7 +29,8 @@ use resgen_runtime::Robot;
 use resgen_runtime::eval::Samples;
 use resgen_runtime::parse::LoadOptions;
 
-use crate::generate::{relative, workspace_root, write_crate};
+use crate::commands::generate::{relative, runtime_dir, workspace_root, write_crate};
+use crate::error::Error;
 
 /// `src/main.rs` of the evaluation program; `robot` is the generated crate.
 const MAIN_RS: &str = r#"//! Written by `resgen eval --backend generated`: evaluates the generated code of one robot at the
@@ -164,8 +165,9 @@ impl Fnv {
 ///
 /// # Errors
 /// When the file cannot be read.
-pub fn cache_key(robot_file: &Path, options: &LoadOptions) -> Result<String, String> {
-    let bytes = std::fs::read(robot_file).map_err(|e| format!("{}: cannot read: {e}", robot_file.display()))?;
+pub fn cache_key(robot_file: &Path, options: &LoadOptions) -> Result<String, Error> {
+    let bytes =
+        std::fs::read(robot_file).map_err(|source| Error::CacheKey { path: robot_file.to_path_buf(), source })?;
     let mut h = Fnv::new();
     h.field(concat!("resgen ", env!("CARGO_PKG_VERSION")).as_bytes());
     let name = robot_file.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
@@ -203,7 +205,7 @@ fn cargo() -> PathBuf {
 /// # Errors
 /// When the cache directory cannot be written, cargo cannot be run, or the build fails (the message
 /// holds cargo's and the compiler's stderr).
-pub fn build(robot: &Robot, robot_file: &Path, options: &LoadOptions) -> Result<Program, String> {
+pub fn build(robot: &Robot, robot_file: &Path, options: &LoadOptions) -> Result<Program, Error> {
     let root = workspace_root()?.join("target").join("resgen-eval");
     let key = cache_key(robot_file, options)?;
     let dir = root.join(format!("{}-{key}", resgen_codegen::emit::ident::crate_name(robot.name())));
@@ -213,10 +215,11 @@ pub fn build(robot: &Robot, robot_file: &Path, options: &LoadOptions) -> Result<
     let label = resgen_codegen::source_label(&file_name, &options.locks);
     let written = write_crate(robot, &robot_dir, label, None, Some(true))?;
 
-    let io = |e: resgen_codegen::CodegenError| e.to_string();
-    std::fs::create_dir_all(eval_dir.join("src")).map_err(|e| format!("{}: cannot create: {e}", eval_dir.display()))?;
-    let eval_canon = std::fs::canonicalize(&eval_dir).map_err(|e| format!("{}: {e}", eval_dir.display()))?;
-    let runtime = relative(&crate::generate::runtime_dir()?, &eval_canon)?;
+    std::fs::create_dir_all(eval_dir.join("src"))
+        .map_err(|source| Error::CacheDir { path: eval_dir.clone(), source })?;
+    let eval_canon =
+        std::fs::canonicalize(&eval_dir).map_err(|source| Error::Resolve { path: eval_dir.clone(), source })?;
+    let runtime = relative(&runtime_dir()?, &eval_canon)?;
     let package = format!("resgen-eval-{key}");
     let cargo_toml = format!(
         "# Written by `resgen eval --backend generated`: evaluates the generated crate in ../robot.\n\
@@ -225,15 +228,13 @@ pub fn build(robot: &Robot, robot_file: &Path, options: &LoadOptions) -> Result<
          resgen-runtime = {{ path = \"{runtime}\", features = [\"io\"] }}\nnalgebra = \"0.35\"\nserde_json = \"1\"\n\n[workspace]\n",
         robot_pkg = written.krate.package,
     );
-    write_if_changed(&eval_dir.join("Cargo.toml"), cargo_toml.as_bytes()).map_err(io)?;
-    write_if_changed(&eval_dir.join("src").join("main.rs"), MAIN_RS.as_bytes()).map_err(io)?;
+    write_if_changed(&eval_dir.join("Cargo.toml"), cargo_toml.as_bytes())?;
+    write_if_changed(&eval_dir.join("src").join("main.rs"), MAIN_RS.as_bytes())?;
     let lock = eval_dir.join("Cargo.lock");
     if !lock.exists() {
         // Start from the workspace's resolution: same versions, all already downloaded.
-        if let Ok(root_lock) =
-            workspace_root().and_then(|w| std::fs::read(w.join("Cargo.lock")).map_err(|e| e.to_string()))
-        {
-            write_if_changed(&lock, &root_lock).map_err(io)?;
+        if let Some(root_lock) = workspace_root().ok().and_then(|w| std::fs::read(w.join("Cargo.lock")).ok()) {
+            write_if_changed(&lock, &root_lock)?;
         }
     }
 
@@ -267,25 +268,21 @@ pub fn build(robot: &Robot, robot_file: &Path, options: &LoadOptions) -> Result<
     }
     let build_seconds = start.elapsed().as_secs_f64();
     if !exe.exists() {
-        return Err(format!("cargo built {} but {} does not exist", manifest.display(), exe.display()));
+        return Err(Error::NoExecutable { manifest, exe });
     }
     Ok(Program { exe, dir, generate_seconds: written.seconds, build_seconds })
 }
 
-/// The error message of a failed build.
-fn build_error(manifest: &Path, stderr: &str) -> String {
-    format!(
-        "building the generated code failed (cargo build --release --manifest-path {}):\n{}",
-        manifest.display(),
-        stderr.trim_end()
-    )
+/// The error of a failed build.
+fn build_error(manifest: &Path, stderr: &str) -> Error {
+    Error::Build { manifest: manifest.to_path_buf(), stderr: stderr.trim_end().to_string() }
 }
 
 /// Runs `cargo build --release [--offline]`; `Ok((success, stderr))`.
 ///
 /// # Errors
 /// When cargo cannot be started.
-fn cargo_build(manifest: &Path, target: &Path, offline: bool) -> Result<(bool, String), String> {
+fn cargo_build(manifest: &Path, target: &Path, offline: bool) -> Result<(bool, String), Error> {
     let cargo = cargo();
     let mut cmd = Command::new(&cargo);
     cmd.args(["build", "--release", "--quiet", "--manifest-path"]).arg(manifest);
@@ -293,13 +290,7 @@ fn cargo_build(manifest: &Path, target: &Path, offline: bool) -> Result<(bool, S
         cmd.arg("--offline");
     }
     cmd.env("CARGO_TARGET_DIR", target).stdin(Stdio::null());
-    let out = cmd.output().map_err(|e| {
-        format!(
-            "cannot run cargo (`{}`): {e}; the generated backend builds the robot's crate on demand and needs \
-             cargo (install Rust, or set CARGO to cargo's path)",
-            cargo.display()
-        )
-    })?;
+    let out = cmd.output().map_err(|source| Error::Cargo { cargo: cargo.clone(), source })?;
     Ok((out.status.success(), String::from_utf8_lossy(&out.stderr).into_owned()))
 }
 
@@ -308,28 +299,29 @@ impl Program {
     ///
     /// # Errors
     /// When the program cannot be started or fails (its stderr is in the message).
-    pub fn run(&self, samples: &Samples) -> Result<String, String> {
-        let input = serde_json::to_vec(samples).map_err(|e| format!("cannot serialize the samples: {e}"))?;
+    pub fn run(&self, samples: &Samples) -> Result<String, Error> {
+        let exe = || self.exe.clone();
+        let input =
+            serde_json::to_vec(samples).map_err(|source| Error::Serialize { what: "serialize the samples", source })?;
         let mut child = Command::new(&self.exe)
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
-            .map_err(|e| format!("cannot run {}: {e}", self.exe.display()))?;
-        let mut stdin = child.stdin.take().ok_or("no stdin pipe")?;
+            .map_err(|source| Error::Spawn { exe: exe(), source })?;
+        let mut stdin = child.stdin.take().ok_or(Error::NoStdin)?;
         let writer = std::thread::spawn(move || stdin.write_all(&input));
-        let out = child.wait_with_output().map_err(|e| format!("{}: {e}", self.exe.display()))?;
-        let written = writer.join().map_err(|_| "the stdin writer thread failed".to_string())?;
+        let out = child.wait_with_output().map_err(|source| Error::Wait { exe: exe(), source })?;
+        let written = writer.join().map_err(|_| Error::WriterThread)?;
         if !out.status.success() {
-            return Err(format!(
-                "the generated code's evaluation program {} failed ({}): {}",
-                self.exe.display(),
-                out.status,
-                String::from_utf8_lossy(&out.stderr).trim_end()
-            ));
+            return Err(Error::Program {
+                exe: exe(),
+                status: out.status,
+                stderr: String::from_utf8_lossy(&out.stderr).trim_end().to_string(),
+            });
         }
-        written.map_err(|e| format!("cannot write the samples to {}: {e}", self.exe.display()))?;
-        String::from_utf8(out.stdout).map_err(|e| format!("{}: output is not UTF-8: {e}", self.exe.display()))
+        written.map_err(|source| Error::WriteSamples { exe: exe(), source })?;
+        String::from_utf8(out.stdout).map_err(|source| Error::NotUtf8 { exe: exe(), source })
     }
 }
 
@@ -359,7 +351,7 @@ mod tests {
                 assert_ne!(a, b);
             }
         }
-        assert_eq!(cache_key(file, &none), cache_key(file, &none));
-        assert!(cache_key(Path::new("no/such/file.urdf"), &none).is_err_and(|e| e.contains("file.urdf")));
+        assert_eq!(cache_key(file, &none).ok(), cache_key(file, &none).ok());
+        assert!(cache_key(Path::new("no/such/file.urdf"), &none).is_err_and(|e| e.to_string().contains("file.urdf")));
     }
 }

@@ -12,7 +12,8 @@ use resgen_codegen::passes::count::OpCount;
 use resgen_codegen::{CrateOptions, OpTable};
 use resgen_runtime::Robot;
 
-use crate::info::{Align, table};
+use crate::error::Error;
+use crate::output::{Align, table};
 
 /// The dynamics functions of a generated crate, in the order of the table.
 pub const MAIN_FUNCTIONS: [&str; 10] = [
@@ -32,11 +33,11 @@ pub const MAIN_FUNCTIONS: [&str; 10] = [
 ///
 /// # Errors
 /// When the emitted code does not parse (a bug in the code generator; the message names the robot).
-pub fn derive_ops(robot: &Robot) -> Result<OpTable, String> {
+pub fn derive_ops(robot: &Robot) -> Result<OpTable, Error> {
     // The counts do not depend on the header label, the runtime path or the package name.
     let options =
         CrateOptions { source_label: String::new(), runtime_path: String::new(), package: None, standalone: false };
-    let krate = resgen_codegen::generate(robot, &options).map_err(|e| e.to_string())?;
+    let krate = resgen_codegen::generate(robot, &options)?;
     Ok(krate.ops)
 }
 
@@ -89,7 +90,7 @@ pub fn render(ops: &OpTable) -> String {
 ///
 /// # Errors
 /// As [`derive_ops`].
-pub fn section(robot: &Robot) -> Result<String, String> {
+pub fn section(robot: &Robot) -> Result<String, Error> {
     let ops = derive_ops(robot)?;
     let mut out = String::new();
     let _ = writeln!(

@@ -13,6 +13,8 @@ use resgen_runtime::Robot;
 use resgen_runtime::detect::{Detection, Event, EventKind};
 use resgen_runtime::model::JointKind;
 
+use crate::error::Error;
+
 /// Figure width (px).
 const WIDTH: u32 = 900;
 /// Height of the legend strip on top (px).
@@ -61,26 +63,29 @@ type Drawn<T> = Result<T, DrawingAreaErrorKind<std::io::Error>>;
 
 /// Plots every residual component with its ± threshold band and the detected events (SVG), like
 /// the papers' residual figures.
-pub fn plot(det: &Detection, robot: &Robot, path: &Path) -> Result<(), String> {
-    let err = |e: &dyn std::fmt::Display| format!("{}: cannot draw the plot: {e}", path.display());
+///
+/// # Errors
+/// When the SVG file cannot be written.
+pub fn plot(det: &Detection, robot: &Robot, path: &Path) -> Result<(), Error> {
+    let err = |source| Error::Plot { path: path.to_path_buf(), source };
     let panels = panels(det, robot);
     let time = time_axis(det);
     let labels = event_labels(&det.events, robot, &time);
     let rows = labels.iter().map(|l| l.row + 1).max().unwrap_or(0) as u32;
     let height = LEGEND + 4 + LABEL_ROW * rows + PANEL * panels.len() as u32 + AXIS;
     let root = SVGBackend::new(path, (WIDTH, height)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
+    root.fill(&WHITE).map_err(err)?;
     let (legend, rest) = root.split_vertically(LEGEND);
     let (label_area, mut rest) = rest.split_vertically(4 + LABEL_ROW * rows);
-    draw_legend(&legend).map_err(|e| err(&e))?;
-    draw_event_labels(&label_area, &labels).map_err(|e| err(&e))?;
+    draw_legend(&legend).map_err(err)?;
+    draw_event_labels(&label_area, &labels).map_err(err)?;
     for (i, panel) in panels.iter().enumerate() {
         let last = i + 1 == panels.len();
         let (area, below) = rest.split_vertically(if last { PANEL + AXIS } else { PANEL });
         rest = below;
-        draw_panel(&area, panel, &time, &det.events, last).map_err(|e| err(&e))?;
+        draw_panel(&area, panel, &time, &det.events, last).map_err(err)?;
     }
-    root.present().map_err(|e| err(&e))?;
+    root.present().map_err(err)?;
     Ok(())
 }
 

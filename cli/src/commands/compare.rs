@@ -9,8 +9,9 @@
 //! against a reference file every entry must satisfy `|a − b| ≤ tol + tol·|b|` (default 1e-9), as in
 //! the reference tests.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
+use clap::Args;
 use resgen_runtime::Robot;
 use resgen_runtime::eval::{Report, Samples, State, report};
 use resgen_runtime::parse::LoadOptions;
@@ -19,7 +20,57 @@ use resgen_runtime::sample_models::random_state;
 use resgen_runtime::spatial::Real;
 use serde_json::Value;
 
-use crate::info::{Align, table};
+use crate::error::{Error, Mismatch};
+use crate::output::{Align, print_stdout, table};
+use crate::robot::RobotArgs;
+
+/// Arguments of `resgen compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// The robot.
+    #[command(flatten)]
+    pub robot: RobotArgs,
+    /// Also compare both backends with the samples of this reference file (format of
+    /// tests/reference/README.md); its model.locked_joints are locked unless --lock is given.
+    #[arg(long, value_name = "FILE.json")]
+    pub reference: Option<PathBuf>,
+    /// Number of random states (fixed seed).
+    #[arg(long, value_name = "N", default_value_t = 200)]
+    pub samples: usize,
+    /// Tolerance (default: 1e-10 relative for generated vs runtime, 1e-9 absolute + relative against
+    /// the reference).
+    #[arg(long, value_name = "REL", value_parser = parse_tolerance)]
+    pub tolerance: Option<Real>,
+}
+
+/// Parses a `--tolerance`: a finite number ≥ 0 (the error is clap's usage error, exit code 2).
+fn parse_tolerance(s: &str) -> Result<Real, String> {
+    match s.trim().parse::<Real>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        _ => Err(format!("\"{s}\" is not a tolerance: expected a finite number >= 0, e.g. 1e-10")),
+    }
+}
+
+/// `resgen compare`: reads the reference (whose locked joints apply unless `--lock` is given),
+/// loads the robot (warnings on stderr), prints the comparison tables on stdout.
+///
+/// # Errors
+/// As [`Reference::read`] and [`compare_backends`], and [`Error::Tolerance`] when a comparison
+/// fails (after the tables are printed).
+pub fn run(mut args: CompareArgs) -> Result<(), Error> {
+    let reference = args.reference.as_deref().map(Reference::read).transpose()?;
+    if let Some(r) = &reference
+        && args.robot.locks.is_empty()
+    {
+        args.robot.locks = r.locks()?;
+    }
+    let robot = args.robot.load()?;
+    let options = args.robot.options();
+    let outcome =
+        compare_backends(&robot, &args.robot.robot, &options, reference.as_ref(), args.samples, args.tolerance)?;
+    print_stdout(&outcome.text)?;
+    if outcome.failed.is_empty() { Ok(()) } else { Err(Error::Tolerance { failed: outcome.failed }) }
+}
 
 /// Seed of the random states.
 pub const SEED: u64 = 0x5EED_2024;
@@ -47,13 +98,20 @@ impl Reference {
     ///
     /// # Errors
     /// When it cannot be read or is not JSON with a `samples` array.
-    pub fn read(path: &Path) -> Result<Reference, String> {
+    pub fn read(path: &Path) -> Result<Reference, Error> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{file}: cannot read the reference file: {e}"))?;
-        let value: Value =
-            serde_json::from_str(&text).map_err(|e| format!("{file}: not a valid reference file: {e}"))?;
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+            path: path.to_path_buf(),
+            what: "reference file",
+            source,
+        })?;
+        let value: Value = serde_json::from_str(&text).map_err(|source| Error::Json {
+            path: path.to_path_buf(),
+            what: "reference file",
+            source,
+        })?;
         if !value["samples"].is_array() {
-            return Err(format!("{file}: not a reference file: no \"samples\" array"));
+            return Err(Error::NotReference { file });
         }
         Ok(Reference { file, value })
     }
@@ -62,31 +120,26 @@ impl Reference {
     ///
     /// # Errors
     /// When a value is not a number.
-    pub fn locks(&self) -> Result<Vec<(String, Real)>, String> {
+    pub fn locks(&self) -> Result<Vec<(String, Real)>, Error> {
         let mut out = Vec::new();
         for (name, v) in self.value["model"]["locked_joints"].as_object().into_iter().flatten() {
-            let x = v.as_f64().ok_or_else(|| format!("{}: model.locked_joints.{name} is not a number", self.file))?;
+            let x = v.as_f64().ok_or_else(|| Error::ReferenceLock { file: self.file.clone(), joint: name.clone() })?;
             out.push((name.clone(), x));
         }
         Ok(out)
     }
 
     /// The states of the reference samples, checked against `robot`'s joints.
-    fn states(&self, robot: &Robot) -> Result<Vec<State>, String> {
-        let names: Vec<&str> = robot.joints().iter().map(|j| j.name.as_str()).collect();
+    fn states(&self, robot: &Robot) -> Result<Vec<State>, Error> {
+        let names: Vec<String> = robot.joints().iter().map(|j| j.name.clone()).collect();
         if let Some(want) = self.value["joint_names"].as_array() {
-            let want: Vec<&str> = want.iter().filter_map(Value::as_str).collect();
+            let want: Vec<String> = want.iter().filter_map(Value::as_str).map(String::from).collect();
             if want != names {
-                return Err(format!(
-                    "{}: the reference has joints [{}], the robot has [{}] (lock joints with --lock to match)",
-                    self.file,
-                    want.join(", "),
-                    names.join(", ")
-                ));
+                return Err(Error::ReferenceJoints { file: self.file.clone(), reference: want, robot: names });
             }
         }
         let samples: Samples = serde_json::from_value(self.value.clone())
-            .map_err(|e| format!("{}: the samples are not states (q, qd, qdd): {e}", self.file))?;
+            .map_err(|source| Error::ReferenceSamples { file: self.file.clone(), source })?;
         Ok(samples.samples)
     }
 
@@ -129,10 +182,10 @@ fn numbers(v: &Value, out: &mut Vec<Real>) -> Option<()> {
 
 impl Stat {
     /// Adds the comparison of `got` with `want` (`what` names it for shape errors).
-    fn add(&mut self, got: &Value, want: &Value, criterion: Criterion, what: &str) -> Result<(), String> {
+    fn add(&mut self, got: &Value, want: &Value, criterion: Criterion, what: &str) -> Result<(), Mismatch> {
         let (mut a, mut b) = (Vec::new(), Vec::new());
         if numbers(got, &mut a).is_none() || numbers(want, &mut b).is_none() || a.len() != b.len() {
-            return Err(format!("{what}: shapes differ or values are missing: {got} vs {want}"));
+            return Err(Mismatch::Shape { what: what.to_string(), got: got.clone(), want: want.clone() });
         }
         let scale = b.iter().fold(0.0, |m: Real, x| m.max(x.abs()));
         let mut abs: Real = 0.0;
@@ -158,14 +211,14 @@ impl Stat {
 }
 
 /// Compares the samples of two reports (as JSON values) on `frames`; returns one row per quantity.
-fn compare(got: &[Value], want: &[Value], frames: &[String], criterion: Criterion) -> Result<Vec<Stat>, String> {
+fn compare(got: &[Value], want: &[Value], frames: &[String], criterion: Criterion) -> Result<Vec<Stat>, Mismatch> {
     let mut stats = vec![Stat::default(); QUANTITIES.len()];
     for (k, (g, w)) in got.iter().zip(want).enumerate() {
         for (stat, q) in stats.iter_mut().zip(QUANTITIES) {
             if q == "fk" || q == "jacobian" {
                 for f in frames {
                     if w[q].get(f).is_none() || g[q].get(f).is_none() {
-                        return Err(format!("samples[{k}]: no {q} of frame \"{f}\""));
+                        return Err(Mismatch::MissingFrame { sample: k, quantity: q, frame: f.clone() });
                     }
                     stat.add(&g[q][f], &w[q][f], criterion, &format!("samples[{k}].{q}[\"{f}\"]"))?;
                 }
@@ -200,8 +253,9 @@ fn render(out: &mut String, title: &str, stats: &[Stat]) -> bool {
 }
 
 /// The samples of a report as JSON values.
-fn sample_values(r: &Report) -> Result<Vec<Value>, String> {
-    r.samples.iter().map(|s| serde_json::to_value(s).map_err(|e| format!("cannot serialize a sample: {e}"))).collect()
+fn sample_values(r: &Report) -> Result<Vec<Value>, Error> {
+    let serialize = |source| Error::Serialize { what: "serialize a sample", source };
+    r.samples.iter().map(|s| serde_json::to_value(s).map_err(serialize)).collect()
 }
 
 /// What `resgen compare` found.
@@ -219,16 +273,16 @@ pub struct Outcome {
 /// # Errors
 /// When the generated code cannot be built or run, the reference does not describe this robot, or
 /// nothing would be compared.
-pub fn run(
+pub fn compare_backends(
     robot: &Robot,
     robot_file: &Path,
     options: &LoadOptions,
     reference: Option<&Reference>,
     samples: usize,
     tolerance: Option<Real>,
-) -> Result<Outcome, String> {
+) -> Result<Outcome, Error> {
     if samples == 0 && reference.is_none() {
-        return Err("--samples 0 without --reference: nothing to compare".to_string());
+        return Err(Error::NothingToCompare);
     }
     let mut rng = SplitMix64::new(SEED);
     let mut states: Vec<State> = (0..samples)
@@ -244,22 +298,18 @@ pub fn run(
     let n_ref = reference_states.len();
     states.extend(reference_states);
     let all = Samples { samples: states };
-    crate::eval::check(robot, &all).map_err(|e| match reference {
-        Some(r) => format!("{}: {e} (reference samples follow the {samples} random ones)", r.file),
-        None => e,
+    crate::commands::eval::check(robot, &all).map_err(|source| match reference {
+        Some(r) => Error::ReferenceStates { file: r.file.clone(), random: samples, source },
+        None => Error::RandomStates(source),
     })?;
 
-    let runtime = report(robot, &all).map_err(|e| e.to_string())?;
+    let runtime = report(robot, &all).map_err(Error::Runtime)?;
     let program = crate::ondemand::build(robot, robot_file, options)?;
     let json = program.run(&all)?;
-    crate::eval::check_generated(&json, robot, all.samples.len(), "compare")?;
-    let generated: Report =
-        serde_json::from_str(&json).map_err(|e| format!("the generated code's report does not parse: {e}"))?;
+    crate::commands::eval::check_generated(&json, robot, all.samples.len(), "compare")?;
+    let generated: Report = serde_json::from_str(&json).map_err(Error::GeneratedReport)?;
     if generated.frames != runtime.frames {
-        return Err(format!(
-            "the generated code has frames {:?}, the runtime {:?} (a bug in resgen)",
-            generated.frames, runtime.frames
-        ));
+        return Err(Error::GeneratedFrames { generated: generated.frames, runtime: runtime.frames });
     }
     let (gen_v, run_v) = (sample_values(&generated)?, sample_values(&runtime)?);
 
@@ -267,7 +317,8 @@ pub fn run(
     let mut failed = Vec::new();
     let tol = tolerance.unwrap_or(DEFAULT_REL);
     if samples > 0 {
-        let stats = compare(&gen_v[..samples], &run_v[..samples], &runtime.frames, Criterion::Relative(tol))?;
+        let stats = compare(&gen_v[..samples], &run_v[..samples], &runtime.frames, Criterion::Relative(tol))
+            .map_err(Error::Mismatch)?;
         let title = format!(
             "generated vs runtime: {samples} random states (seed {SEED:#x}), {} frames; pass: relative error \
              max|Δ|/max|runtime| ≤ {}",
@@ -284,12 +335,12 @@ pub fn run(
         let frames = r.frames();
         for f in &frames {
             if !runtime.frames.contains(f) {
-                return Err(format!("{}: reference frame \"{f}\" is not a frame of the robot", r.file));
+                return Err(Error::ReferenceFrame { file: r.file.clone(), frame: f.clone() });
             }
         }
         for (name, values) in [("generated", &gen_v), ("runtime", &run_v)] {
             let stats = compare(&values[samples..], &want, &frames, Criterion::AbsRel(tol))
-                .map_err(|e| format!("{}: {e}", r.file))?;
+                .map_err(|source| Error::ReferenceMismatch { file: r.file.clone(), source })?;
             let title = format!(
                 "\n{name} vs reference {}: {n_ref} samples, {} frames; pass: |Δ| ≤ {t} + {t}·|reference| per entry",
                 r.file,

@@ -1,13 +1,44 @@
 //! `resgen info`: a human-readable summary of a loaded [`Robot`]: header, joints in q order,
-//! bodies, named frames and warnings, as aligned tables.
+//! bodies, named frames and warnings, as aligned tables, and with `--ops` the operation counts of
+//! the generated functions ([`crate::ops`]).
 //!
-//! Numbers are printed with 6 significant digits; `resgen eval` gives full precision.
+//! Numbers are printed with 6 significant digits; `resgen eval` gives full precision. The model's
+//! warnings are part of the summary (its last table), not printed to stderr.
 
 use std::fmt::Write;
 
+use clap::Args;
 use resgen_runtime::Robot;
 use resgen_runtime::model::JointKind;
 use resgen_runtime::spatial::{Real, Transform, Vec3};
+
+use crate::error::Error;
+use crate::output::{Align, print_stdout, table};
+use crate::robot::RobotArgs;
+
+/// Arguments of `resgen info`.
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// The robot.
+    #[command(flatten)]
+    pub robot: RobotArgs,
+    /// Also print the operation counts of the generated functions (derived in memory; nothing is written).
+    #[arg(long)]
+    pub ops: bool,
+}
+
+/// `resgen info`: prints the summary of the robot (and the op counts with `--ops`) on stdout.
+///
+/// # Errors
+/// When the robot cannot be loaded, or the code generator fails (`--ops`).
+pub fn run(args: &InfoArgs) -> Result<(), Error> {
+    let robot = args.robot.load_quiet()?;
+    let mut text = render(&robot);
+    if args.ops {
+        text.push_str(&crate::ops::section(&robot)?);
+    }
+    print_stdout(&text)
+}
 
 /// Renders the summary of `robot`.
 pub fn render(robot: &Robot) -> String {
@@ -42,7 +73,8 @@ fn header(out: &mut String, robot: &Robot) {
     table(out, None, &[Align::Left, Align::Left], &rows);
 }
 
-/// The joints in q order, with the friction and drive columns shown only when some joint has them.
+/// The joints in q order (each with its parent joint, `base` for a joint on the root link), with the
+/// limit, friction and drive columns shown only when some joint has them.
 fn joints(out: &mut String, robot: &Robot) {
     let js = robot.joints();
     let _ = writeln!(out, "\njoints (q order; limits in rad for rotational joints, m for prismatic)");
@@ -57,7 +89,7 @@ fn joints(out: &mut String, robot: &Robot) {
     let has_rotor = js.iter().any(|j| j.drive.rotor_inertia != 0.0);
     let has_gear = js.iter().any(|j| j.drive.gear_ratio != 1.0);
 
-    let mut head = vec!["#", "name", "type", "parent", "axis", "lower", "upper"];
+    let mut head = vec!["#", "name", "type", "parent joint", "axis", "lower", "upper"];
     let mut align = vec![Align::Right, Align::Left, Align::Left, Align::Left, Align::Left, Align::Right, Align::Right];
     for (shown, title) in [
         (has_vel, "max vel"),
@@ -155,53 +187,6 @@ fn warnings(out: &mut String, robot: &Robot) {
     }
     for w in robot.warnings() {
         let _ = writeln!(out, "  {w}");
-    }
-}
-
-/// Column alignment.
-#[derive(Clone, Copy)]
-pub(crate) enum Align {
-    /// Padded on the right.
-    Left,
-    /// Padded on the left.
-    Right,
-}
-
-/// Writes `rows` as columns separated by two spaces and indented by two; when `header_rows` is
-/// `Some(k)`, the first `k` rows are a header followed by a rule.
-pub(crate) fn table(out: &mut String, header_rows: Option<usize>, align: &[Align], rows: &[Vec<String>]) {
-    let cols = rows.iter().map(Vec::len).max().unwrap_or(0);
-    let mut width = vec![0usize; cols];
-    for row in rows {
-        for (w, cell) in width.iter_mut().zip(row) {
-            *w = (*w).max(cell.chars().count());
-        }
-    }
-    let line = |out: &mut String, row: &[String]| {
-        let mut s = String::from(" ");
-        for (k, cell) in row.iter().enumerate() {
-            let pad = width[k].saturating_sub(cell.chars().count());
-            s.push(' ');
-            match align.get(k).copied().unwrap_or(Align::Left) {
-                Align::Left => {
-                    s.push_str(cell);
-                    s.extend(std::iter::repeat_n(' ', pad));
-                }
-                Align::Right => {
-                    s.extend(std::iter::repeat_n(' ', pad));
-                    s.push_str(cell);
-                }
-            }
-            s.push(' ');
-        }
-        let _ = writeln!(out, "{}", s.trim_end());
-    };
-    for (r, row) in rows.iter().enumerate() {
-        line(out, row);
-        if header_rows == Some(r + 1) {
-            let total: usize = width.iter().sum::<usize>() + 2 * cols.saturating_sub(1);
-            let _ = writeln!(out, "  {}", "-".repeat(total));
-        }
     }
 }
 

@@ -1,19 +1,69 @@
 //! `resgen eval`: read and check a samples file, evaluate it with
 //! [`resgen_runtime::eval::report`] (or with the generated code, see [`crate::ondemand`]), and
-//! serialize the report as JSON.
+//! print the report as JSON.
 //!
 //! The samples file is `{"samples":[{"q":[..],"qd":[..],"qdd":[..]}, ..]}`; other keys are
 //! ignored, so a reference file of `tests/reference/` is itself a valid samples file.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
+use clap::{Args, ValueEnum};
 use resgen_runtime::Robot;
 use resgen_runtime::eval::{Evaluation, Report, Samples, report};
 use resgen_runtime::spatial::Real;
 use serde_json::Value;
 
-/// The samples file format, for error messages.
-const FORMAT: &str = r#"{"samples":[{"q":[..],"qd":[..],"qdd":[..]}, ..]}"#;
+use crate::error::{Error, StateError};
+use crate::output::print_stdout;
+use crate::robot::RobotArgs;
+
+/// Arguments of `resgen eval`.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// The robot.
+    #[command(flatten)]
+    pub robot: RobotArgs,
+    /// States to evaluate: `{"samples":[{"q":[..],"qd":[..],"qdd":[..]}, ..]}`.
+    #[arg(long, value_name = "FILE.json")]
+    pub samples: PathBuf,
+    /// Which implementation computes the values.
+    #[arg(long, value_enum, default_value_t = Backend::Runtime)]
+    pub backend: Backend,
+}
+
+/// Implementation that computes the values of `resgen eval`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Backend {
+    /// The numeric runtime (recursive spatial-algebra algorithms).
+    Runtime,
+    /// The robot's generated closed-form code, built on demand under the resgen workspace's
+    /// target/resgen-eval/ (needs cargo; the first build takes about a minute).
+    Generated,
+}
+
+/// `resgen eval`: loads the robot (warnings on stderr), evaluates the samples with the chosen
+/// backend and prints the report.
+///
+/// # Errors
+/// As [`read_samples`], [`runtime_json`] and the on-demand build ([`crate::ondemand::build`]).
+pub fn run(args: &EvalArgs) -> Result<(), Error> {
+    let robot = args.robot.load()?;
+    let json = match args.backend {
+        Backend::Runtime => runtime_json(&robot, &args.samples)?,
+        Backend::Generated => generated_json(args, &robot)?,
+    };
+    print_stdout(&json)
+}
+
+/// `resgen eval --backend generated`: checks the samples, builds the generated code on demand, runs
+/// it and returns its report (checked like the runtime's).
+fn generated_json(args: &EvalArgs, robot: &Robot) -> Result<String, Error> {
+    let samples = read_samples(robot, &args.samples)?;
+    let program = crate::ondemand::build(robot, &args.robot.robot, &args.robot.options())?;
+    let json = program.run(&samples)?;
+    check_generated(&json, robot, samples.samples.len(), &args.samples.display().to_string())?;
+    Ok(json)
+}
 
 /// Reads the samples file at `path` and checks it against `robot`.
 ///
@@ -21,12 +71,15 @@ const FORMAT: &str = r#"{"samples":[{"q":[..],"qd":[..],"qdd":[..]}, ..]}"#;
 /// When the file cannot be read or parsed, or when a state's vectors do not have the robot's number
 /// of degrees of freedom or hold a non-finite value. Each message names the file and, where it
 /// applies, the sample (`samples[i]`, 0-based).
-pub fn read_samples(robot: &Robot, path: &Path) -> Result<Samples, String> {
-    let file = path.display();
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{file}: cannot read the samples file: {e}"))?;
+pub fn read_samples(robot: &Robot, path: &Path) -> Result<Samples, Error> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+        path: path.to_path_buf(),
+        what: "samples file",
+        source,
+    })?;
     let samples: Samples =
-        serde_json::from_str(&text).map_err(|e| format!("{file}: not a valid samples file: {e}; expected {FORMAT}"))?;
-    check(robot, &samples).map_err(|e| format!("{file}: {e}"))?;
+        serde_json::from_str(&text).map_err(|source| Error::SamplesJson { path: path.to_path_buf(), source })?;
+    check(robot, &samples).map_err(|source| Error::States { file: path.display().to_string(), source })?;
     Ok(samples)
 }
 
@@ -34,34 +87,32 @@ pub fn read_samples(robot: &Robot, path: &Path) -> Result<Samples, String> {
 ///
 /// # Errors
 /// As [`read_samples`], and when a result is not finite (JSON cannot hold it).
-pub fn run(robot: &Robot, path: &Path) -> Result<String, String> {
+pub fn runtime_json(robot: &Robot, path: &Path) -> Result<String, Error> {
     let samples = read_samples(robot, path)?;
-    let file = path.display();
-    let report = report(robot, &samples).map_err(|e| format!("{file}: {e}"))?;
-    to_json(&report, &file.to_string())
+    let file = path.display().to_string();
+    let report = report(robot, &samples).map_err(|source| Error::Eval { file: file.clone(), source })?;
+    to_json(&report, &file)
 }
 
 /// Serializes a report as one line of JSON, after checking that every result is finite.
 ///
 /// # Errors
 /// When a result is not finite; the message starts with `file` and names the sample and value.
-pub fn to_json(report: &Report, file: &str) -> Result<String, String> {
+pub fn to_json(report: &Report, file: &str) -> Result<String, Error> {
     for (i, s) in report.samples.iter().enumerate() {
         if let Some(what) = first_non_finite(s) {
-            return Err(not_finite(file, i, &what));
+            return Err(not_finite(file, i, what));
         }
     }
-    let mut json = serde_json::to_string(report).map_err(|e| format!("cannot serialize the report: {e}"))?;
+    let mut json =
+        serde_json::to_string(report).map_err(|source| Error::Serialize { what: "serialize the report", source })?;
     json.push('\n');
     Ok(json)
 }
 
 /// The error for a non-finite result.
-fn not_finite(file: &str, i: usize, what: &str) -> String {
-    format!(
-        "{file}: samples[{i}]: the result {what} is not finite (JSON cannot hold it); \
-         check that the state is physically meaningful"
-    )
+fn not_finite(file: &str, sample: usize, what: String) -> Error {
+    Error::NotFinite { file: file.to_string(), sample, what }
 }
 
 /// Checks the report printed by the generated code's evaluation program (where serde_json wrote
@@ -71,33 +122,31 @@ fn not_finite(file: &str, i: usize, what: &str) -> String {
 /// # Errors
 /// When the output is not a report, describes another robot, has the wrong number of samples, or
 /// holds a non-finite result.
-pub fn check_generated(json: &str, robot: &Robot, samples: usize, file: &str) -> Result<(), String> {
-    let v: Value =
-        serde_json::from_str(json).map_err(|e| format!("the generated code's output is not a JSON report: {e}"))?;
-    let names: Vec<&str> = robot.joints().iter().map(|j| j.name.as_str()).collect();
+pub fn check_generated(json: &str, robot: &Robot, samples: usize, file: &str) -> Result<(), Error> {
+    let v: Value = serde_json::from_str(json).map_err(Error::GeneratedOutput)?;
+    let names: Vec<String> = robot.joints().iter().map(|j| j.name.clone()).collect();
     if v["dof"] != robot.dof() || v["joint_names"] != serde_json::json!(names) {
-        return Err(format!(
-            "the generated code describes {} degrees of freedom {}, the robot has {} {:?} (a bug in resgen)",
-            v["dof"],
-            v["joint_names"],
-            robot.dof(),
-            names
-        ));
+        return Err(Error::GeneratedRobot {
+            dof: v["dof"].clone(),
+            joints: v["joint_names"].clone(),
+            robot_dof: robot.dof(),
+            robot_joints: names,
+        });
     }
     let out = v["samples"].as_array().map_or(0, Vec::len);
     if out != samples {
-        return Err(format!("the generated code evaluated {out} samples of {samples} (a bug in resgen)"));
+        return Err(Error::GeneratedSamples { got: out, expected: samples });
     }
     for (i, s) in v["samples"].as_array().into_iter().flatten().enumerate() {
         for key in ["M", "C", "c", "g", "tau", "kinetic_energy", "potential_energy"] {
             if let Some(what) = first_null(key.to_string(), &s[key]) {
-                return Err(not_finite(file, i, &what));
+                return Err(not_finite(file, i, what));
             }
         }
         for key in ["fk", "jacobian"] {
             for (frame, m) in s[key].as_object().into_iter().flatten() {
                 if let Some(what) = first_null(format!("{key}[\"{frame}\"]"), m) {
-                    return Err(not_finite(file, i, &what));
+                    return Err(not_finite(file, i, what));
                 }
             }
         }
@@ -118,22 +167,22 @@ fn first_null(name: String, v: &Value) -> Option<String> {
 ///
 /// # Errors
 /// The first state with a vector of the wrong length or a non-finite value.
-pub fn check(robot: &Robot, samples: &Samples) -> Result<(), String> {
+pub fn check(robot: &Robot, samples: &Samples) -> Result<(), StateError> {
     let n = robot.dof();
     for (i, s) in samples.samples.iter().enumerate() {
         for (name, v) in [("q", &s.q), ("qd", &s.qd), ("qdd", &s.qdd)] {
             if v.len() != n {
-                let joints: Vec<&str> = robot.joints().iter().map(|j| j.name.as_str()).collect();
-                return Err(format!(
-                    "samples[{i}].{name} has {} values, expected {n}: robot \"{}\" has {n} degrees of freedom \
-                     (joints in q order: {})",
-                    v.len(),
-                    robot.name(),
-                    if joints.is_empty() { "none".to_string() } else { joints.join(", ") },
-                ));
+                return Err(StateError::Length {
+                    sample: i,
+                    vector: name,
+                    len: v.len(),
+                    dof: n,
+                    robot: robot.name().to_string(),
+                    joints: robot.joints().iter().map(|j| j.name.clone()).collect(),
+                });
             }
-            if let Some((k, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-                return Err(format!("samples[{i}].{name}[{k}] = {x} is not finite"));
+            if let Some((k, &x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                return Err(StateError::NotFinite { sample: i, vector: name, index: k, value: x });
             }
         }
     }
@@ -180,16 +229,19 @@ mod tests {
         let ok = sample(serde_json::json!([[1, 0], [0, 1]]), serde_json::json!([[1]]));
         let bad_m = sample(serde_json::json!([[1, 0], [null, 1]]), serde_json::json!([[1]]));
         let bad_fk = sample(serde_json::json!([[1, 0], [0, 1]]), serde_json::json!([[1, null]]));
-        assert_eq!(super::check_generated(&report(vec![ok.clone()]), &robot, 1, "s.json"), Ok(()));
-        let e = super::check_generated(&report(vec![ok.clone(), bad_m]), &robot, 2, "s.json").unwrap_err();
+        let check = |json: &str, samples: usize| {
+            super::check_generated(json, &robot, samples, "s.json").map_err(|e| e.to_string())
+        };
+        assert_eq!(check(&report(vec![ok.clone()]), 1), Ok(()));
+        let e = check(&report(vec![ok.clone(), bad_m]), 2).unwrap_err();
         assert!(e.starts_with("s.json: samples[1]: the result M[1][0] is not finite"), "{e}");
-        let e = super::check_generated(&report(vec![bad_fk]), &robot, 1, "s.json").unwrap_err();
+        let e = check(&report(vec![bad_fk]), 1).unwrap_err();
         assert!(e.contains("fk[\"link1\"][0][1] is not finite"), "{e}");
-        let e = super::check_generated(&report(vec![ok]), &robot, 3, "s.json").unwrap_err();
+        let e = check(&report(vec![ok]), 3).unwrap_err();
         assert!(e.contains("1 samples of 3"), "{e}");
         let other = serde_json::json!({"dof": 1, "joint_names": ["j"], "samples": []}).to_string();
-        assert!(super::check_generated(&other, &robot, 0, "s.json").is_err_and(|e| e.contains("degrees of freedom")));
-        assert!(super::check_generated("not json", &robot, 0, "s.json").is_err_and(|e| e.contains("not a JSON")));
+        assert!(check(&other, 0).is_err_and(|e| e.contains("degrees of freedom")));
+        assert!(check("not json", 0).is_err_and(|e| e.contains("not a JSON")));
     }
 
     /// JSON cannot carry NaN or ∞, so the finiteness check is only reachable from code.
@@ -202,7 +254,8 @@ mod tests {
         bad[4] = f64::NAN;
         let state = |q: &Vec<f64>, qd: &Vec<f64>| State { q: q.clone(), qd: qd.clone(), qdd: ok.clone() };
         let samples = Samples { samples: vec![state(&ok, &ok), state(&ok, &bad)] };
-        assert_eq!(super::check(&robot, &samples), Err("samples[1].qd[4] = NaN is not finite".to_string()));
+        let e = super::check(&robot, &samples).map_err(|e| e.to_string());
+        assert_eq!(e, Err("samples[1].qd[4] = NaN is not finite".to_string()));
         let samples = Samples { samples: vec![state(&ok, &ok)] };
         assert_eq!(super::check(&robot, &samples), Ok(()));
     }

@@ -10,37 +10,65 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use clap::Args;
 use resgen_codegen::{CrateOptions, GeneratedCrate, WrittenFiles, source_label};
 use resgen_runtime::Robot;
 use resgen_runtime::spatial::Real;
+
+use crate::error::Error;
+use crate::robot::RobotArgs;
+
+/// Arguments of `resgen generate`.
+#[derive(Debug, Args)]
+pub struct GenerateArgs {
+    /// The robot.
+    #[command(flatten)]
+    pub robot: RobotArgs,
+    /// Output directory of the crate (created if needed; files are rewritten only when they change).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Package name (default: resgen-<DIR's name with '_' as '-'>).
+    #[arg(long, value_name = "PACKAGE")]
+    pub name: Option<String>,
+}
+
+/// `resgen generate`: loads the robot (warnings on stderr), writes its crate and prints the
+/// summary on stderr.
+///
+/// # Errors
+/// As [`summary`].
+pub fn run(args: &GenerateArgs) -> Result<(), Error> {
+    let robot = args.robot.load()?;
+    let text = summary(&robot, &args.robot.robot, &args.robot.locks, &args.out, args.name.as_deref())?;
+    eprint!("{text}");
+    Ok(())
+}
 
 /// The resgen workspace this binary was built from (canonical).
 ///
 /// # Errors
 /// When the directory no longer exists (a binary copied away from its source tree).
-pub fn workspace_root() -> Result<PathBuf, String> {
+pub fn workspace_root() -> Result<PathBuf, Error> {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
-    std::fs::canonicalize(dir)
-        .map_err(|e| format!("the resgen workspace this binary was built from ({dir}) is not available: {e}"))
+    std::fs::canonicalize(dir).map_err(|source| Error::Workspace { dir, source })
 }
 
 /// The `resgen-runtime` crate directory of that workspace (canonical).
 ///
 /// # Errors
 /// When it does not exist.
-pub fn runtime_dir() -> Result<PathBuf, String> {
+pub fn runtime_dir() -> Result<PathBuf, Error> {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../runtime");
-    std::fs::canonicalize(dir)
-        .map_err(|e| format!("the resgen-runtime crate this binary was built from ({dir}) is not available: {e}"))
+    std::fs::canonicalize(dir).map_err(|source| Error::RuntimeCrate { dir, source })
 }
 
 /// `to` relative to the directory `from` (both canonical), with `/` separators, for `Cargo.toml`.
 ///
 /// # Errors
 /// When no relative path exists (e.g. different Windows drives).
-pub fn relative(to: &Path, from: &Path) -> Result<String, String> {
+pub fn relative(to: &Path, from: &Path) -> Result<String, Error> {
     let rel = pathdiff::diff_paths(to, from)
-        .ok_or_else(|| format!("no relative path from {} to {}", from.display(), to.display()))?;
+        .ok_or_else(|| Error::NoRelativePath { from: from.to_path_buf(), to: to.to_path_buf() })?;
     let s = rel.to_string_lossy().replace('\\', "/");
     Ok(if s.is_empty() { ".".to_string() } else { s })
 }
@@ -65,12 +93,10 @@ pub fn is_workspace_member(out: &Path, generated: Option<&Path>) -> bool {
 }
 
 /// Checks a `--name` value: a valid Cargo package name.
-fn check_package(name: &str) -> Result<(), String> {
+fn check_package(name: &str) -> Result<(), Error> {
     let ok_chars = name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
     if name.is_empty() || !ok_chars || !name.starts_with(|c: char| c.is_ascii_alphabetic()) {
-        return Err(format!(
-            "--name \"{name}\" is not a valid package name: use ASCII letters, digits, '-' and '_', starting with a letter"
-        ));
+        return Err(Error::PackageName { name: name.to_string() });
     }
     Ok(())
 }
@@ -108,9 +134,9 @@ pub fn write_crate(
     label: String,
     package: Option<String>,
     standalone: Option<bool>,
-) -> Result<Written, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create the output directory: {e}", dir.display()))?;
-    let out = std::fs::canonicalize(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+) -> Result<Written, Error> {
+    std::fs::create_dir_all(dir).map_err(|source| Error::OutputDir { path: dir.to_path_buf(), source })?;
+    let out = std::fs::canonicalize(dir).map_err(|source| Error::Resolve { path: dir.to_path_buf(), source })?;
     let runtime_path = relative(&runtime_dir()?, &out)?;
     let standalone = match standalone {
         Some(s) => s,
@@ -122,24 +148,23 @@ pub fn write_crate(
     let package = Some(package.unwrap_or_else(|| default_package(&out)));
     let options = CrateOptions { source_label: label, runtime_path, package, standalone };
     let start = Instant::now();
-    let krate = resgen_codegen::generate(robot, &options).map_err(|e| e.to_string())?;
+    let krate = resgen_codegen::generate(robot, &options)?;
     let seconds = start.elapsed().as_secs_f64();
-    let files = krate.write_to(dir).map_err(|e| e.to_string())?;
+    let files = krate.write_to(dir)?;
     Ok(Written { krate, files, seconds })
 }
 
-/// `resgen generate`: writes the crate and returns the summary for stderr (one line, then the
-/// op-count table).
+/// Writes the crate and returns the summary for stderr (one line, then the op-count table).
 ///
 /// # Errors
 /// As [`write_crate`], and for an invalid `--name`.
-pub fn run(
+pub fn summary(
     robot: &Robot,
     robot_file: &Path,
     locks: &[(String, Real)],
     out: &Path,
     name: Option<&str>,
-) -> Result<String, String> {
+) -> Result<String, Error> {
     if let Some(n) = name {
         check_package(n)?;
     }
@@ -169,7 +194,7 @@ mod tests {
         assert_eq!(default_package(Path::new("/tmp/My Robot")), "resgen-my-robot");
         assert_eq!(default_package(Path::new("/")), "resgen-robot");
         assert!(check_package("resgen-x_1").is_ok());
-        assert!(check_package("1x").is_err_and(|e| e.contains("--name")));
+        assert!(check_package("1x").is_err_and(|e| e.to_string().contains("--name")));
         assert!(check_package("a b").is_err());
         let locks = vec![("panda_finger_joint1".to_string(), 0.0), ("j".to_string(), -0.5)];
         assert_eq!(
@@ -191,7 +216,10 @@ mod tests {
 
     #[test]
     fn relative_paths_use_slashes() {
-        assert_eq!(relative(Path::new("/a/runtime"), Path::new("/a/generated/panda")).as_deref(), Ok("../../runtime"));
-        assert_eq!(relative(Path::new("/a"), Path::new("/a")).as_deref(), Ok("."));
+        assert_eq!(
+            relative(Path::new("/a/runtime"), Path::new("/a/generated/panda")).ok().as_deref(),
+            Some("../../runtime")
+        );
+        assert_eq!(relative(Path::new("/a"), Path::new("/a")).ok().as_deref(), Some("."));
     }
 }

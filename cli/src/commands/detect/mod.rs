@@ -1,0 +1,216 @@
+//! `resgen detect`: offline collision/fault detection on a logged run
+//! ([`resgen_runtime::detect`]): the events as JSON lines on stdout, a summary on stderr, and
+//! optionally the residual traces (CSV) and a plot (SVG, [`plot`]).
+
+mod plot;
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+use resgen_runtime::RuntimeDynamics;
+use resgen_runtime::detect::{Detection, Mode, Options, Thresholds, VelocitySource, detect};
+use resgen_runtime::io::calibration;
+use resgen_runtime::io::log::Log;
+use resgen_runtime::spatial::Real;
+
+use crate::error::Error;
+use crate::output::print_stdout;
+use crate::robot::RobotArgs;
+
+/// Arguments of `resgen detect`.
+#[derive(Debug, Args)]
+pub struct DetectArgs {
+    /// The robot.
+    #[command(flatten)]
+    pub robot: RobotArgs,
+    /// The log (CSV `t,q1..qn[,qd1..qdn],tau1..taun`).
+    #[arg(long, value_name = "LOG.csv")]
+    pub log: PathBuf,
+    /// Observer gain K_o (1/s) on every joint.
+    #[arg(long, value_name = "K", default_value_t = 100.0)]
+    pub gain: Real,
+    /// One threshold for every joint (N·m or N). Default: derived from the log's residuals.
+    #[arg(long, value_name = "T", conflicts_with = "thresholds")]
+    pub threshold: Option<Real>,
+    /// One threshold per joint, comma-separated.
+    #[arg(long, value_name = "t1,..,tn", value_delimiter = ',', conflicts_with = "calibration")]
+    pub thresholds: Option<Vec<Real>>,
+    /// Velocity-based thresholds from `resgen calibrate` (their gain is used).
+    #[arg(long, value_name = "THRESHOLDS.json", conflicts_with = "threshold")]
+    pub calibration: Option<PathBuf>,
+    /// Also run the energy residual with this threshold (W) and require it for a collision (the
+    /// combined rule of Haddadin et al.: energy and at least one momentum component together).
+    #[arg(long, value_name = "W")]
+    pub energy: Option<Real>,
+    /// Gain of the energy residual (1/s).
+    #[arg(long, value_name = "K", default_value_t = 50.0)]
+    pub energy_gain: Real,
+    /// Velocity source (default: measured if the log has qd columns, else difference).
+    #[arg(long, value_enum)]
+    pub velocity: Option<VelocityArg>,
+    /// Gain k₀ of the velocity observer (1/s), with `--velocity observer`.
+    #[arg(long, value_name = "K0", default_value_t = 50.0)]
+    pub velocity_gain: Real,
+    /// Report actuator faults (one-to-one isolation) instead of link collisions.
+    #[arg(long)]
+    pub faults: bool,
+    /// Subtract the robot file's friction model: true or false (default: whichever makes the
+    /// log's residuals smaller).
+    #[arg(long, value_name = "BOOL", conflicts_with = "no_friction")]
+    pub friction: Option<bool>,
+    /// Timing of the logged torques: held until the next sample (a controller's output) or
+    /// interpolated between samples (default: whichever gives the log the smaller residuals).
+    #[arg(long, value_enum)]
+    pub torque_timing: Option<TorqueTiming>,
+    /// Tell hard collisions from intentional contacts (low- and high-bandwidth residuals): slow,
+    /// pushing contacts are reported as "contact".
+    #[arg(long)]
+    pub classify: bool,
+    /// Do not subtract the robot file's friction model.
+    #[arg(long)]
+    pub no_friction: bool,
+    /// Write the residual traces (CSV `t,r1..rn[,sigma],eps1..epsn`).
+    #[arg(long, value_name = "OUT.csv")]
+    pub residuals: Option<PathBuf>,
+    /// Plot the residuals with their thresholds and the events (SVG).
+    #[arg(long, value_name = "OUT.svg")]
+    pub plot: Option<PathBuf>,
+}
+
+/// Velocity source of `resgen detect`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum VelocityArg {
+    /// The log's qd columns.
+    Measured,
+    /// Central differences of the logged positions.
+    Difference,
+    /// The reduced-order velocity observer (Cristofaro & De Luca 2023), from positions and torques.
+    Observer,
+}
+
+/// Timing of the logged torques (`resgen detect --torque-timing`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum TorqueTiming {
+    /// The torque of a sample acts until the next one.
+    Held,
+    /// The torque varies linearly between samples.
+    Interpolated,
+}
+
+impl DetectArgs {
+    /// The detection options for `log`: the velocity source defaults to the log's `qd` columns when
+    /// it has them, else to central differences; the thresholds are read from `--calibration`.
+    fn options(&self, log: &Log) -> Result<Options, Error> {
+        let velocity = match self.velocity {
+            Some(VelocityArg::Measured) => VelocitySource::Measured,
+            Some(VelocityArg::Difference) => VelocitySource::Difference,
+            Some(VelocityArg::Observer) => VelocitySource::Observer(self.velocity_gain),
+            None if log.qd.is_some() => VelocitySource::Measured,
+            None => VelocitySource::Difference,
+        };
+        let thresholds = match (&self.threshold, &self.thresholds, &self.calibration) {
+            (Some(t), _, _) => Thresholds::Uniform(*t),
+            (None, Some(v), _) => Thresholds::PerJoint(v.clone()),
+            (None, None, Some(path)) => Thresholds::Calibrated(Box::new(calibration::read(path)?)),
+            (None, None, None) => Thresholds::Auto,
+        };
+        Ok(Options {
+            gain: self.gain,
+            velocity,
+            thresholds,
+            energy: self.energy.map(|e| (self.energy_gain, e)),
+            friction: if self.no_friction { Some(false) } else { self.friction },
+            mode: if self.faults { Mode::Fault } else { Mode::Collision },
+            classify: self.classify,
+            torque_hold: self.torque_timing.map(|t| t == TorqueTiming::Held),
+            ..Options::default()
+        })
+    }
+}
+
+/// `resgen detect`: loads the robot (warnings on stderr) and the log, detects, prints a summary on
+/// stderr, writes the residual traces and the plot when asked, and prints the events on stdout.
+///
+/// # Errors
+/// When the robot, the log or the calibration cannot be read, detection cannot run on the log, or
+/// an output file cannot be written.
+pub fn run(args: &DetectArgs) -> Result<(), Error> {
+    let robot = args.robot.load()?;
+    let log = Log::read(&args.log, robot.dof())?;
+    let options = args.options(&log)?;
+    let mut dynamics = RuntimeDynamics::new(robot.clone());
+    let det = detect(&robot, &mut dynamics, &log, &options)
+        .map_err(|source| Error::Detect { log: args.log.clone(), source })?;
+    let events = events_json(&det)?;
+    summarize(args, &options, &det);
+    if let Some(path) = &args.residuals {
+        std::fs::write(path, residuals_csv(&det)).map_err(|source| Error::Write { path: path.clone(), source })?;
+    }
+    if let Some(path) = &args.plot {
+        plot::plot(&det, &robot, path)?;
+    }
+    print_stdout(&events)
+}
+
+/// The events as JSON lines.
+fn events_json(det: &Detection) -> Result<String, Error> {
+    let mut out = String::new();
+    for e in &det.events {
+        let line = serde_json::to_string(e).map_err(|source| Error::Serialize { what: "format an event", source })?;
+        out.push_str(&line);
+        out.push('\n');
+    }
+    Ok(out)
+}
+
+/// The summary on stderr: samples, gain, thresholds, friction model and torque timing used.
+fn summarize(args: &DetectArgs, options: &Options, det: &Detection) {
+    let eps: Vec<String> = det.thresholds.iter().map(|e| format!("{e:.4}")).collect();
+    eprintln!(
+        "resgen detect: {} samples, K_o = {}, thresholds [{}]{}, friction model {}",
+        det.trace.t.len(),
+        args.gain,
+        eps.join(", "),
+        match options.thresholds {
+            Thresholds::Auto => " (derived from the log)",
+            Thresholds::Calibrated(_) =>
+                " (widest velocity-based bands of the calibration; the bands used vary with q̇)",
+            _ => "",
+        },
+        if det.friction { "subtracted" } else { "not subtracted" },
+    );
+    eprintln!(
+        "resgen detect: logged torques taken as {}",
+        if det.torque_hold { "held between samples" } else { "interpolated between samples" }
+    );
+}
+
+/// Residual traces as CSV: `t,r1..rn[,sigma],eps1..epsn`.
+fn residuals_csv(det: &Detection) -> String {
+    let n = det.thresholds.len();
+    let mut s = String::from("t");
+    for i in 1..=n {
+        s.push_str(&format!(",r{i}"));
+    }
+    if !det.trace.sigma.is_empty() {
+        s.push_str(",sigma");
+    }
+    for i in 1..=n {
+        s.push_str(&format!(",eps{i}"));
+    }
+    s.push('\n');
+    for (k, t) in det.trace.t.iter().enumerate() {
+        s.push_str(&format!("{t}"));
+        for v in &det.trace.r[k] {
+            s.push_str(&format!(",{v}"));
+        }
+        if let Some(sig) = det.trace.sigma.get(k) {
+            s.push_str(&format!(",{sig}"));
+        }
+        for e in &det.thresholds {
+            s.push_str(&format!(",{e}"));
+        }
+        s.push('\n');
+    }
+    s
+}

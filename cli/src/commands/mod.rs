@@ -1,0 +1,9 @@
+//! The subcommands, one module each: its arguments (a clap `Args` struct) and its `run`.
+
+pub mod calibrate;
+pub mod compare;
+pub mod detect;
+pub mod eval;
+pub mod generate;
+pub mod info;
+pub mod simulate;

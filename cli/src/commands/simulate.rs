@@ -1,0 +1,100 @@
+//! `resgen simulate`: runs a scenario file ([`resgen_runtime::io::scenario`]) on a robot and writes
+//! the log that `resgen detect` reads, plus the ground truth.
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use resgen_runtime::Robot;
+use resgen_runtime::io::log::Log;
+use resgen_runtime::io::scenario;
+use resgen_runtime::model::RobotBuilder;
+use resgen_runtime::sim::{Sample, Scenario, simulate, with_model_error};
+
+use crate::error::Error;
+use crate::robot::RobotArgs;
+
+/// Arguments of `resgen simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// The robot.
+    #[command(flatten)]
+    pub robot: RobotArgs,
+    /// Scenario file (TOML, or JSON by extension); format in `resgen_runtime::io::scenario`.
+    #[arg(long, value_name = "SCENARIO")]
+    pub scenario: PathBuf,
+    /// Output log (CSV `t,q1..qn,qd1..qdn,tau1..taun`).
+    #[arg(long, value_name = "LOG.csv")]
+    pub out: PathBuf,
+    /// Also write the ground truth (CSV `t,tau_ext1..n,tau_fault1..n,contact`).
+    #[arg(long, value_name = "TRUTH.csv")]
+    pub truth: Option<PathBuf>,
+    /// Leave the qd columns out of the log (positions and torques only).
+    #[arg(long)]
+    pub no_velocity: bool,
+}
+
+/// `resgen simulate`: loads the robot (warnings on stderr), simulates the scenario, writes the log
+/// (and the ground truth) and says so on stderr.
+///
+/// # Errors
+/// As [`simulate_files`], and when an output file cannot be written.
+pub fn run(args: &SimulateArgs) -> Result<(), Error> {
+    let (description, robot) = args.robot.load_with_description()?;
+    let (log, truth) = simulate_files(&robot, &description, &args.scenario, !args.no_velocity)?;
+    write(&args.out, &log)?;
+    if let Some(path) = &args.truth {
+        write(path, &truth)?;
+    }
+    eprintln!("resgen simulate: wrote {}", args.out.display());
+    Ok(())
+}
+
+/// Writes `text` to `path`.
+fn write(path: &Path, text: &str) -> Result<(), Error> {
+    std::fs::write(path, text).map_err(|source| Error::Write { path: path.to_path_buf(), source })
+}
+
+/// Simulates; returns the log CSV and the ground-truth CSV
+/// (`t,tau_ext1..n,tau_fault1..n,contact` with `contact` the 1-based link in contact, 0 for none).
+///
+/// # Errors
+/// When the scenario file cannot be read or does not fit the robot, the controller's perturbed
+/// model cannot be built, or the simulation fails.
+pub fn simulate_files(
+    robot: &Robot,
+    description: &RobotBuilder,
+    scenario_path: &Path,
+    with_velocity: bool,
+) -> Result<(String, String), Error> {
+    let sf = scenario::read(scenario_path, robot)?;
+    let controller_model = match sf.model_error {
+        Some(m) => with_model_error(description, m.min, m.max, m.seed)?,
+        None => robot.clone(),
+    };
+    let samples = simulate(robot, &controller_model, &sf.scenario)
+        .map_err(|source| Error::Simulate { scenario: scenario_path.to_path_buf(), source })?;
+    let log = Log::from_samples(&samples, with_velocity);
+    Ok((log.to_csv(), truth_csv(&samples, &sf.scenario)))
+}
+
+/// The ground truth of a run as CSV (`t,tau_ext1..n,tau_fault1..n,contact`).
+fn truth_csv(samples: &[Sample], s: &Scenario) -> String {
+    let n = samples.first().map_or(0, |x| x.q.len());
+    let mut out = String::from("t");
+    for i in 1..=n {
+        out.push_str(&format!(",tau_ext{i}"));
+    }
+    for i in 1..=n {
+        out.push_str(&format!(",tau_fault{i}"));
+    }
+    out.push_str(",contact\n");
+    for x in samples {
+        out.push_str(&format!("{}", x.t));
+        for v in x.tau_ext.iter().chain(&x.tau_fault) {
+            out.push_str(&format!(",{v}"));
+        }
+        let link = s.contacts.iter().filter(|c| x.t >= c.start && x.t < c.end).map(|c| c.body + 1).max().unwrap_or(0);
+        out.push_str(&format!(",{link}\n"));
+    }
+    out
+}

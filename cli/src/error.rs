@@ -1,0 +1,515 @@
+//! Why a subcommand failed: [`Error`], printed by `main` as `error: <message>` on stderr with exit
+//! code 1 (malformed command lines are clap's, with exit code 2).
+//!
+//! Each variant carries what its message names (the file, the sample, the joint, expected vs got);
+//! the errors of the libraries keep their own messages. [`StateError`] and [`Mismatch`] are the
+//! parts that appear under more than one prefix (a samples file, a reference file).
+
+use std::path::PathBuf;
+use std::process::ExitStatus;
+
+use plotters::drawing::DrawingAreaErrorKind;
+use resgen_codegen::CodegenError;
+use resgen_runtime::ModelError;
+use resgen_runtime::detect::DetectError;
+use resgen_runtime::eval::EvalError;
+use resgen_runtime::io::calibration::CalibrationFileError;
+use resgen_runtime::io::log::LogError;
+use resgen_runtime::io::scenario::ScenarioFileError;
+use resgen_runtime::observers::velocity_threshold::VelocityThresholdError;
+use resgen_runtime::sim::ScenarioError;
+use serde_json::Value;
+
+/// The samples file format, for error messages.
+pub const SAMPLES_FORMAT: &str = r#"{"samples":[{"q":[..],"qd":[..],"qdd":[..]}, ..]}"#;
+
+/// Why a subcommand failed.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    // --- The libraries' errors ---
+    /// The robot file cannot be read, parsed or built, or a `--lock`/`--param` does not apply to it
+    /// (the message names the file and the element; fix the file or the option).
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The code generator failed, or a generated file could not be written.
+    #[error(transparent)]
+    Codegen(#[from] CodegenError),
+    /// A log cannot be read, or does not follow `t,q1..qn[,qd1..qdn],tau1..taun` for the robot.
+    #[error(transparent)]
+    Log(#[from] LogError),
+    /// A thresholds file (`resgen calibrate`'s output) cannot be read, parsed or written.
+    #[error(transparent)]
+    Calibration(#[from] CalibrationFileError),
+    /// The velocity-based thresholds cannot be calibrated on the log (e.g. too few samples in
+    /// motion): record a longer collision-free run.
+    #[error(transparent)]
+    Thresholds(#[from] VelocityThresholdError),
+    /// A scenario file cannot be read, or does not fit the robot.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioFileError),
+    /// Detection (or the calibration data) cannot be computed on the log: another robot's log, too
+    /// few samples, thresholds of the wrong length, or a value an observer refuses.
+    #[error("{}: {source}", log.display())]
+    Detect {
+        /// The log.
+        log: PathBuf,
+        /// Why.
+        #[source]
+        source: DetectError,
+    },
+    /// The simulation of a scenario failed (e.g. it diverged).
+    #[error("{}: {source}", scenario.display())]
+    Simulate {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// Why.
+        #[source]
+        source: ScenarioError,
+    },
+    /// The runtime cannot evaluate the states of a samples file.
+    #[error("{file}: {source}")]
+    Eval {
+        /// The samples file.
+        file: String,
+        /// Why.
+        #[source]
+        source: EvalError,
+    },
+    /// The runtime cannot evaluate the states of `resgen compare` (they are checked first, so a
+    /// bug in resgen).
+    #[error(transparent)]
+    Runtime(EvalError),
+
+    // --- Files and streams ---
+    /// An input file cannot be read: check the path.
+    #[error("{}: cannot read the {what}: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// What it is (`samples file`, `reference file`).
+        what: &'static str,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// An output file cannot be written: check that its directory exists and is writable.
+    #[error("{}: {source}", path.display())]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A samples file is not JSON of the expected shape ([`SAMPLES_FORMAT`]).
+    #[error("{}: not a valid samples file: {source}; expected {SAMPLES_FORMAT}", path.display())]
+    SamplesJson {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// Another JSON input file (a reference file) does not parse.
+    #[error("{}: not a valid {what}: {source}", path.display())]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// What it is (`reference file`).
+        what: &'static str,
+        /// Why.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A value cannot be serialized to JSON (a bug in resgen).
+    #[error("cannot {what}: {source}")]
+    Serialize {
+        /// What was being done (`serialize the report`, `format an event`).
+        what: &'static str,
+        /// Why.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// Writing to stdout failed (other than a closed pipe, which is not an error).
+    #[error("cannot write to stdout: {0}")]
+    Stdout(#[source] std::io::Error),
+    /// The residual plot cannot be drawn or written: check the `--plot` path.
+    #[error("{}: cannot draw the plot: {source}", path.display())]
+    Plot {
+        /// The SVG file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: DrawingAreaErrorKind<std::io::Error>,
+    },
+
+    // --- Samples and reports ---
+    /// A state of a samples file does not fit the robot.
+    #[error("{file}: {source}")]
+    States {
+        /// The samples file.
+        file: String,
+        /// Which state and why.
+        #[source]
+        source: StateError,
+    },
+    /// A result is not finite, so JSON cannot hold it: the state is not physically meaningful
+    /// (e.g. a singular configuration of a description with zero masses).
+    #[error(
+        "{file}: samples[{sample}]: the result {what} is not finite (JSON cannot hold it); \
+         check that the state is physically meaningful"
+    )]
+    NotFinite {
+        /// The samples file (`compare` for `resgen compare`'s states).
+        file: String,
+        /// The state (0-based).
+        sample: usize,
+        /// The entry (`M[2][1]`, `fk["tool0"][0][3]`).
+        what: String,
+    },
+    /// The generated code's evaluation program printed something that is not JSON (a bug in
+    /// resgen).
+    #[error("the generated code's output is not a JSON report: {0}")]
+    GeneratedOutput(#[source] serde_json::Error),
+    /// The generated code's report is JSON but not a report (a bug in resgen).
+    #[error("the generated code's report does not parse: {0}")]
+    GeneratedReport(#[source] serde_json::Error),
+    /// The generated code describes another robot than the one loaded (a bug in resgen).
+    #[error(
+        "the generated code describes {dof} degrees of freedom {joints}, the robot has {robot_dof} {robot_joints:?} \
+         (a bug in resgen)"
+    )]
+    GeneratedRobot {
+        /// The report's `dof`.
+        dof: Value,
+        /// The report's `joint_names`.
+        joints: Value,
+        /// The robot's degrees of freedom.
+        robot_dof: usize,
+        /// The robot's joints.
+        robot_joints: Vec<String>,
+    },
+    /// The generated code evaluated another number of samples than it was given (a bug in resgen).
+    #[error("the generated code evaluated {got} samples of {expected} (a bug in resgen)")]
+    GeneratedSamples {
+        /// Samples in its report.
+        got: usize,
+        /// Samples given.
+        expected: usize,
+    },
+    /// The generated code has other frames than the runtime (a bug in resgen).
+    #[error("the generated code has frames {generated:?}, the runtime {runtime:?} (a bug in resgen)")]
+    GeneratedFrames {
+        /// The generated code's frames.
+        generated: Vec<String>,
+        /// The runtime's frames.
+        runtime: Vec<String>,
+    },
+
+    // --- resgen compare ---
+    /// `resgen compare --samples 0` without `--reference`.
+    #[error("--samples 0 without --reference: nothing to compare")]
+    NothingToCompare,
+    /// A reference file has no `samples` array.
+    #[error("{file}: not a reference file: no \"samples\" array")]
+    NotReference {
+        /// The file.
+        file: String,
+    },
+    /// A value of a reference file's `model.locked_joints` is not a number.
+    #[error("{file}: model.locked_joints.{joint} is not a number")]
+    ReferenceLock {
+        /// The file.
+        file: String,
+        /// The joint.
+        joint: String,
+    },
+    /// A reference file has other joints than the robot: lock joints with `--lock` to match.
+    #[error(
+        "{file}: the reference has joints [{}], the robot has [{}] (lock joints with --lock to match)",
+        reference.join(", "),
+        robot.join(", ")
+    )]
+    ReferenceJoints {
+        /// The file.
+        file: String,
+        /// Its joints.
+        reference: Vec<String>,
+        /// The robot's joints.
+        robot: Vec<String>,
+    },
+    /// The samples of a reference file are not states.
+    #[error("{file}: the samples are not states (q, qd, qdd): {source}")]
+    ReferenceSamples {
+        /// The file.
+        file: String,
+        /// Why.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A state of a reference file does not fit the robot.
+    #[error("{file}: {source} (reference samples follow the {random} random ones)")]
+    ReferenceStates {
+        /// The file.
+        file: String,
+        /// Random states before the reference's (the index in `source` counts them).
+        random: usize,
+        /// Which state and why.
+        #[source]
+        source: StateError,
+    },
+    /// A random state does not fit the robot (a bug in resgen).
+    #[error(transparent)]
+    RandomStates(StateError),
+    /// A frame of a reference file is not a frame of the robot.
+    #[error("{file}: reference frame \"{frame}\" is not a frame of the robot")]
+    ReferenceFrame {
+        /// The file.
+        file: String,
+        /// The frame.
+        frame: String,
+    },
+    /// Two reports that `resgen compare` compares do not have the same shape.
+    #[error(transparent)]
+    Mismatch(Mismatch),
+    /// A reference file's values do not have the shape of the robot's report.
+    #[error("{file}: {source}")]
+    ReferenceMismatch {
+        /// The file.
+        file: String,
+        /// Which values.
+        #[source]
+        source: Mismatch,
+    },
+    /// Some comparisons of `resgen compare` are beyond the tolerance (the table says which
+    /// quantities).
+    #[error("{} beyond the tolerance (see the table)", failed.join(" and "))]
+    Tolerance {
+        /// The comparisons that failed (`generated vs runtime`, `runtime vs reference`).
+        failed: Vec<String>,
+    },
+
+    // --- resgen generate and the workspace ---
+    /// The resgen workspace this binary was built from is gone (a binary copied away from its
+    /// source tree): `generate` and the generated backend need its `runtime/` crate.
+    #[error("the resgen workspace this binary was built from ({dir}) is not available: {source}")]
+    Workspace {
+        /// The directory.
+        dir: &'static str,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The `resgen-runtime` crate of that workspace is gone.
+    #[error("the resgen-runtime crate this binary was built from ({dir}) is not available: {source}")]
+    RuntimeCrate {
+        /// The directory.
+        dir: &'static str,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// No relative path leads from the output directory to the runtime crate (e.g. different
+    /// Windows drives): write the crate on the drive of the resgen workspace.
+    #[error("no relative path from {} to {}", from.display(), to.display())]
+    NoRelativePath {
+        /// The output directory.
+        from: PathBuf,
+        /// The runtime crate.
+        to: PathBuf,
+    },
+    /// A `--name` that is not a Cargo package name.
+    #[error(
+        "--name \"{name}\" is not a valid package name: use ASCII letters, digits, '-' and '_', starting with a letter"
+    )]
+    PackageName {
+        /// The name given.
+        name: String,
+    },
+    /// The output directory of `resgen generate` cannot be created.
+    #[error("{}: cannot create the output directory: {source}", path.display())]
+    OutputDir {
+        /// The directory.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A directory cannot be resolved to its canonical path.
+    #[error("{}: {source}", path.display())]
+    Resolve {
+        /// The directory.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+
+    // --- The generated backend (built on demand) ---
+    /// The robot file cannot be read for the cache key.
+    #[error("{}: cannot read: {source}", path.display())]
+    CacheKey {
+        /// The robot file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A directory of the build cache cannot be created.
+    #[error("{}: cannot create: {source}", path.display())]
+    CacheDir {
+        /// The directory.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// cargo cannot be started: install Rust, or set `CARGO` to cargo's path.
+    #[error(
+        "cannot run cargo (`{}`): {source}; the generated backend builds the robot's crate on demand and needs \
+         cargo (install Rust, or set CARGO to cargo's path)",
+        cargo.display()
+    )]
+    Cargo {
+        /// The cargo executable tried.
+        cargo: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// `cargo build` of the generated code failed; `stderr` holds cargo's and the compiler's
+    /// messages.
+    #[error(
+        "building the generated code failed (cargo build --release --manifest-path {}):\n{stderr}",
+        manifest.display()
+    )]
+    Build {
+        /// The evaluation program's manifest.
+        manifest: PathBuf,
+        /// cargo's stderr (of the offline attempt, and of the online one when it was retried).
+        stderr: String,
+    },
+    /// cargo succeeded but the executable is not where it should be (a bug in resgen).
+    #[error("cargo built {} but {} does not exist", manifest.display(), exe.display())]
+    NoExecutable {
+        /// The evaluation program's manifest.
+        manifest: PathBuf,
+        /// The expected executable.
+        exe: PathBuf,
+    },
+    /// The evaluation program cannot be started.
+    #[error("cannot run {}: {source}", exe.display())]
+    Spawn {
+        /// The executable.
+        exe: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The evaluation program started without a stdin pipe (a bug in resgen).
+    #[error("no stdin pipe")]
+    NoStdin,
+    /// Waiting for the evaluation program failed.
+    #[error("{}: {source}", exe.display())]
+    Wait {
+        /// The executable.
+        exe: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The thread writing the samples to the evaluation program panicked (a bug in resgen).
+    #[error("the stdin writer thread failed")]
+    WriterThread,
+    /// The evaluation program failed; `stderr` holds its message.
+    #[error("the generated code's evaluation program {} failed ({status}): {stderr}", exe.display())]
+    Program {
+        /// The executable.
+        exe: PathBuf,
+        /// Its exit status.
+        status: ExitStatus,
+        /// Its stderr.
+        stderr: String,
+    },
+    /// The samples cannot be written to the evaluation program.
+    #[error("cannot write the samples to {}: {source}", exe.display())]
+    WriteSamples {
+        /// The executable.
+        exe: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The evaluation program's output is not UTF-8 (a bug in resgen).
+    #[error("{}: output is not UTF-8: {source}", exe.display())]
+    NotUtf8 {
+        /// The executable.
+        exe: PathBuf,
+        /// Why.
+        #[source]
+        source: std::string::FromUtf8Error,
+    },
+}
+
+/// Why a state of a samples (or reference) file does not fit the robot.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum StateError {
+    /// A vector has another length than the robot's degrees of freedom: a samples file of another
+    /// robot (or other `--lock`s).
+    #[error(
+        "samples[{sample}].{vector} has {len} values, expected {dof}: robot \"{robot}\" has {dof} degrees of freedom \
+         (joints in q order: {})",
+        if joints.is_empty() { "none".to_string() } else { joints.join(", ") }
+    )]
+    Length {
+        /// The state (0-based).
+        sample: usize,
+        /// `q`, `qd` or `qdd`.
+        vector: &'static str,
+        /// Its length.
+        len: usize,
+        /// The robot's degrees of freedom.
+        dof: usize,
+        /// The robot's name.
+        robot: String,
+        /// The robot's joints, in q order.
+        joints: Vec<String>,
+    },
+    /// A value is not finite (only reachable from code: JSON cannot hold NaN or ∞).
+    #[error("samples[{sample}].{vector}[{index}] = {value} is not finite")]
+    NotFinite {
+        /// The state (0-based).
+        sample: usize,
+        /// `q`, `qd` or `qdd`.
+        vector: &'static str,
+        /// The entry (0-based).
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+}
+
+/// Why two reports compared by `resgen compare` cannot be compared entry by entry.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Mismatch {
+    /// The values of a quantity have different shapes, or some are missing.
+    #[error("{what}: shapes differ or values are missing: {got} vs {want}")]
+    Shape {
+        /// The quantity (`samples[3].M`).
+        what: String,
+        /// The compared value.
+        got: Value,
+        /// The value it is compared with.
+        want: Value,
+    },
+    /// A report has no pose or Jacobian of a frame.
+    #[error("samples[{sample}]: no {quantity} of frame \"{frame}\"")]
+    MissingFrame {
+        /// The state (0-based).
+        sample: usize,
+        /// `fk` or `jacobian`.
+        quantity: &'static str,
+        /// The frame.
+        frame: String,
+    },
+}

@@ -1,0 +1,108 @@
+//! The robot of every subcommand: [`RobotArgs`] (the robot file with its `--lock`s and `--param`s)
+//! and loading it, with the model's warnings printed to stderr once.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use resgen_runtime::Robot;
+use resgen_runtime::model::RobotBuilder;
+use resgen_runtime::parse::{LoadOptions, load, load_description};
+use resgen_runtime::spatial::Real;
+
+use crate::error::Error;
+
+/// Options shared by every subcommand that loads a robot.
+#[derive(Debug, Args)]
+pub struct RobotArgs {
+    /// Robot file: URDF (.urdf or .xml), DH/MDH table (.toml) or openSYMORO (.par).
+    #[arg(value_name = "ROBOT_FILE")]
+    pub robot: PathBuf,
+    /// Lock a joint at a value (rad or m): it becomes fixed and its body merges into its parent.
+    /// Repeatable; applied in order.
+    #[arg(long = "lock", value_name = "NAME=VALUE", value_parser = parse_assignment)]
+    pub locks: Vec<(String, Real)>,
+    /// Value of a symbolic parameter of an openSYMORO .par file. Repeatable.
+    #[arg(long = "param", value_name = "NAME=VALUE", value_parser = parse_assignment)]
+    pub params: Vec<(String, Real)>,
+}
+
+impl RobotArgs {
+    /// The locks and parameters.
+    pub fn options(&self) -> LoadOptions {
+        LoadOptions { locks: self.locks.clone(), params: self.params.clone() }
+    }
+
+    /// Loads the robot with the locks and parameters applied and prints its warnings to stderr
+    /// (`warning: <w>`, one a line).
+    ///
+    /// # Errors
+    /// When the file cannot be read, parsed or built, or a lock or parameter does not apply.
+    pub fn load(&self) -> Result<Robot, Error> {
+        let robot = self.load_quiet()?;
+        print_warnings(&robot);
+        Ok(robot)
+    }
+
+    /// Loads the robot as [`RobotArgs::load`] does, without printing its warnings (for `resgen
+    /// info`, which lists them).
+    ///
+    /// # Errors
+    /// As [`RobotArgs::load`].
+    pub fn load_quiet(&self) -> Result<Robot, Error> {
+        Ok(load(&self.robot, &self.options())?)
+    }
+
+    /// The robot's description (which `resgen simulate` perturbs into the controller's model) and
+    /// the robot built from it, whose warnings are printed to stderr as by [`RobotArgs::load`].
+    ///
+    /// # Errors
+    /// As [`RobotArgs::load`].
+    pub fn load_with_description(&self) -> Result<(RobotBuilder, Robot), Error> {
+        let description = load_description(&self.robot, &self.options())?;
+        let robot = description.build()?;
+        print_warnings(&robot);
+        Ok((description, robot))
+    }
+}
+
+/// Prints the model's warnings to stderr, one a line.
+fn print_warnings(robot: &Robot) {
+    for w in robot.warnings() {
+        eprintln!("warning: {w}");
+    }
+}
+
+/// Parses `NAME=VALUE` with a finite number as value (the value of `--lock` and `--param`); the
+/// error is clap's usage error (exit code 2).
+pub fn parse_assignment(s: &str) -> Result<(String, Real), String> {
+    let Some((name, value)) = s.split_once('=') else {
+        return Err(format!("expected NAME=VALUE (e.g. {s}=0), found no '=' in \"{s}\""));
+    };
+    let name = name.trim();
+    if name.is_empty() {
+        return Err(format!("expected NAME=VALUE, the name before '=' is empty in \"{s}\""));
+    }
+    let value = value.trim();
+    let number: Real =
+        value.parse().map_err(|_| format!("the value \"{value}\" of \"{name}\" is not a number (rad or m)"))?;
+    if !number.is_finite() {
+        return Err(format!("the value \"{value}\" of \"{name}\" is not finite"));
+    }
+    Ok((name.to_string(), number))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn assignments_parse_and_fail_clearly() {
+        assert_eq!(parse_assignment("q1=0.5"), Ok(("q1".to_string(), 0.5)));
+        assert_eq!(parse_assignment(" q1 = -1e-3 "), Ok(("q1".to_string(), -1e-3)));
+        assert!(parse_assignment("q1").is_err_and(|e| e.contains("no '='")));
+        assert!(parse_assignment("=1").is_err_and(|e| e.contains("empty")));
+        assert!(parse_assignment("q1=abc").is_err_and(|e| e.contains("\"abc\"") && e.contains("not a number")));
+        assert!(parse_assignment("q1=inf").is_err_and(|e| e.contains("not finite")));
+        assert!(parse_assignment("q1=NaN").is_err_and(|e| e.contains("not finite")));
+    }
+}
