@@ -107,6 +107,26 @@ fn info_tables_are_aligned() {
 }
 
 #[test]
+fn info_parent_column_names_the_parent_joint() {
+    let panda_locks = ["--lock", "panda_finger_joint1=0", "--lock", "panda_finger_joint2=0"];
+    for (file, extra) in [("puma560.toml", &[][..]), ("panda.urdf", &panda_locks[..])] {
+        let text = info(file, extra);
+        let joints = section(&text, "joints");
+        let header: Vec<&str> = joints[0].split("  ").map(str::trim).filter(|c| !c.is_empty()).collect();
+        assert_eq!(header[..4], ["#", "name", "type", "parent joint"], "{file}: {}", joints[0]);
+        // Serial chains: joint 1 sits on the base, joint i + 1 on joint i; each cell starts under
+        // the header.
+        let column = joints[0].find("parent joint").expect("the header");
+        let rows: Vec<Vec<&str>> = joints[2..].iter().map(|r| r.split_whitespace().collect()).collect();
+        for (i, (row, line)) in rows.iter().zip(&joints[2..]).enumerate() {
+            let want = if i == 0 { "base" } else { rows[i - 1][1] };
+            assert_eq!(row[3], want, "{file}: parent of {}", row[1]);
+            assert!(line[column..].starts_with(want), "{file}: not under the header: {line:?}");
+        }
+    }
+}
+
+#[test]
 fn info_shows_limits_and_warnings() {
     let text = info("puma560.toml", &[]);
     let joints = section(&text, "joints");

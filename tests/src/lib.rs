@@ -85,13 +85,39 @@ pub fn locked_joints(reference: &Value) -> Vec<(String, f64)> {
         .unwrap_or_default()
 }
 
+/// Why [`max_scaled_error`] cannot compare two values entry by entry: the output does not have
+/// the reference's shape (a quantity of another size, or a value where an array belongs).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ShapeMismatch {
+    /// Two arrays at the same place have different lengths.
+    #[error("length {got} vs {want}")]
+    Length {
+        /// Length of the compared array.
+        got: usize,
+        /// Length of the reference array.
+        want: usize,
+    },
+    /// The values at the same place are not both numbers or both arrays.
+    #[error("type mismatch: {got} vs {want}")]
+    Type {
+        /// The compared value.
+        got: Value,
+        /// The reference value.
+        want: Value,
+    },
+}
+
 /// Largest error of `got` against `want` in units of the tolerance `abs + rel·|want|`, flattening
-/// nested arrays; `Err` when the shapes differ.
-pub fn max_scaled_error(got: &Value, want: &Value, abs: f64, rel: f64) -> Result<(f64, f64), String> {
+/// nested arrays, and the largest absolute error.
+///
+/// # Errors
+/// When the shapes differ ([`ShapeMismatch`]).
+pub fn max_scaled_error(got: &Value, want: &Value, abs: f64, rel: f64) -> Result<(f64, f64), ShapeMismatch> {
     match (got, want) {
         (Value::Array(g), Value::Array(w)) => {
             if g.len() != w.len() {
-                return Err(format!("length {} vs {}", g.len(), w.len()));
+                return Err(ShapeMismatch::Length { got: g.len(), want: w.len() });
             }
             let mut worst = (0.0f64, 0.0f64);
             for (a, b) in g.iter().zip(w) {
@@ -109,6 +135,6 @@ pub fn max_scaled_error(got: &Value, want: &Value, abs: f64, rel: f64) -> Result
             let scaled = err / (abs + rel * b.abs());
             Ok((if scaled.is_nan() { f64::INFINITY } else { scaled }, err))
         }
-        _ => Err(format!("type mismatch: {got} vs {want}")),
+        _ => Err(ShapeMismatch::Type { got: got.clone(), want: want.clone() }),
     }
 }

@@ -29,9 +29,12 @@ fn close(what: &str, a: &[f64], b: &[f64]) -> f64 {
     worst
 }
 
+/// A frame's pose as homogeneous-matrix rows.
+type Pose = [[f64; 4]; 4];
+
 /// Per-robot functions the trait does not cover (frames, raw fixed-size API).
 struct Extra {
-    frame_pose: fn(usize, &[f64]) -> Option<[[f64; 4]; 4]>,
+    frame_pose: fn(usize, &[f64]) -> Option<Pose>,
     frame_jacobian: fn(usize, &[f64]) -> Option<Vec<f64>>,
     coriolis_matrix: fn(&[f64], &[f64]) -> Vec<f64>,
     mass_matrix: fn(&[f64]) -> Vec<f64>,
