@@ -40,8 +40,8 @@ pub enum Error {
     /// A thresholds file (`resgen calibrate`'s output) cannot be read, parsed or written.
     #[error(transparent)]
     Calibration(#[from] CalibrationFileError),
-    /// The velocity-based thresholds cannot be calibrated on the log (e.g. too few samples in
-    /// motion): record a longer collision-free run.
+    /// The velocity-based thresholds cannot be calibrated on the log (an option out of range, or a
+    /// log too short or not exciting a joint; the message says what to change).
     #[error(transparent)]
     Thresholds(#[from] VelocityThresholdError),
     /// A scenario file cannot be read, or does not fit the robot.
