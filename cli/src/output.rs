@@ -65,3 +65,26 @@ pub fn print_stdout(text: &str) -> Result<(), Error> {
         Err(e) => Err(Error::Stdout(e)),
     }
 }
+
+/// Creates the missing directories above an output file (`--out out/log.csv` into a fresh
+/// `out/`), so that every subcommand accepts the same kind of output path.
+///
+/// # Errors
+/// [`Error::Write`] naming the file when a directory cannot be created.
+pub fn prepare_output(path: &std::path::Path) -> Result<(), Error> {
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() && !dir.exists() => {
+            std::fs::create_dir_all(dir).map_err(|source| Error::Write { path: path.to_path_buf(), source })
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Writes an output file, creating the directories above it ([`prepare_output`]).
+///
+/// # Errors
+/// [`Error::Write`] naming the file.
+pub fn write_output(path: &std::path::Path, bytes: &[u8]) -> Result<(), Error> {
+    prepare_output(path)?;
+    std::fs::write(path, bytes).map_err(|source| Error::Write { path: path.to_path_buf(), source })
+}

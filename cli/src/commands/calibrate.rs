@@ -66,6 +66,7 @@ pub fn run(args: &CalibrateArgs) -> Result<(), Error> {
         ..CalibrationOptions::default()
     };
     let th = VelocityThresholds::calibrate(&data, &options)?;
+    crate::output::prepare_output(&args.out)?;
     calibration::write(&th, &args.out)?;
     for (i, j) in th.joints().iter().enumerate() {
         let (lo, hi) = j.envelope();

@@ -49,9 +49,9 @@ pub fn run(args: &SimulateArgs) -> Result<(), Error> {
     Ok(())
 }
 
-/// Writes `text` to `path`.
+/// Writes `text` to `path`, creating the directories above it.
 fn write(path: &Path, text: &str) -> Result<(), Error> {
-    std::fs::write(path, text).map_err(|source| Error::Write { path: path.to_path_buf(), source })
+    crate::output::write_output(path, text.as_bytes())
 }
 
 /// Simulates; returns the log CSV and the ground-truth CSV

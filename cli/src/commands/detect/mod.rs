@@ -144,7 +144,7 @@ pub fn run(args: &DetectArgs) -> Result<(), Error> {
     let events = events_json(&det)?;
     summarize(args, &options, &det);
     if let Some(path) = &args.residuals {
-        std::fs::write(path, residuals_csv(&det)).map_err(|source| Error::Write { path: path.clone(), source })?;
+        crate::output::write_output(path, residuals_csv(&det).as_bytes())?;
     }
     if let Some(path) = &args.plot {
         plot::plot(&det, &robot, path)?;

@@ -67,6 +67,7 @@ type Drawn<T> = Result<T, DrawingAreaErrorKind<std::io::Error>>;
 /// # Errors
 /// When the SVG file cannot be written.
 pub fn plot(det: &Detection, robot: &Robot, path: &Path) -> Result<(), Error> {
+    crate::output::prepare_output(path)?;
     let err = |source| Error::Plot { path: path.to_path_buf(), source };
     let panels = panels(det, robot);
     let time = time_axis(det);
