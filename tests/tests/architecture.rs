@@ -7,7 +7,10 @@
 //!    format (no parser, no I/O, no serde);
 //! 5. observers and the simulator take dynamics and samples, never files (no `std::fs`, paths,
 //!    serde, `io` or `parse`);
-//! 6. no cycle between `io` and `sim`: `io` reads into the simulator's types, never the reverse.
+//! 6. no cycle between `io` and `sim`: `io` reads into the simulator's types, never the reverse;
+//! 7. one home per interface: the dynamics interface's errors and checks are defined in
+//!    `runtime/src/dynamics/` only, the RNG in `runtime/src/rng.rs` only;
+//! 8. errors are typed: no `Result<_, String>` in a library crate.
 //!
 //! Comments are ignored (documentation may mention anything); string literals are not, so an
 //! emitted `use` inside a `quote!` would count (none of the checked modules emits code).
@@ -93,8 +96,24 @@ fn the_symbolic_derivation_never_calls_the_numeric_algorithms() {
     forbid(
         "the symbolic derivation never calls the numeric algorithms",
         &["codegen/src/model", "codegen/src/ir", "codegen/src/passes"],
-        &["resgen_runtime::algorithms", "resgen_runtime::dynamics", "RuntimeDynamics", "resgen_runtime::Data"],
+        &["RuntimeDynamics", "algorithms::", "dynamics::"],
     );
+    // Of the runtime, the derivation may name the model and the spatial algebra, nothing else.
+    let allowed = ["resgen_runtime::Robot", "resgen_runtime::model::", "resgen_runtime::spatial::"];
+    let mut hits = Vec::new();
+    for file in sources("codegen/src/model") {
+        for (line, c) in code(&file) {
+            let mut rest = c.as_str();
+            while let Some(k) = rest.find("resgen_runtime::") {
+                let tail = &rest[k..];
+                if !allowed.iter().any(|a| tail.starts_with(a)) {
+                    hits.push(format!("{}:{line}: {}", file.display(), c.trim()));
+                }
+                rest = &tail["resgen_runtime::".len()..];
+            }
+        }
+    }
+    assert!(hits.is_empty(), "the derivation uses more of the runtime than the model:\n{}", hits.join("\n"));
 }
 
 #[test]
@@ -118,4 +137,55 @@ fn observers_take_dynamics_never_files() {
 #[test]
 fn io_and_sim_form_no_cycle() {
     forbid("sim never imports io", &["runtime/src/sim.rs"], &["crate::io", "io::log", "io::scenario"]);
+}
+
+/// Files under `dir` (recursively) that define `item` (`struct X`, `enum X`, `fn x`, `type X`).
+fn definitions(dir: &str, item: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for file in sources(dir) {
+        for (line, c) in code(&file) {
+            let t = c.trim_start();
+            let t = t.strip_prefix("pub(crate) ").or_else(|| t.strip_prefix("pub ")).unwrap_or(t);
+            if t.starts_with(item) && t[item.len()..].starts_with(|ch: char| !ch.is_alphanumeric() && ch != '_') {
+                out.push(format!("{}:{line}", file.display()));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn one_home_per_interface() {
+    let homes = [
+        ("struct DimensionError", "runtime/src/dynamics/"),
+        ("struct NonFinite", "runtime/src/dynamics/"),
+        ("fn check_len", "runtime/src/dynamics/"),
+        ("fn check_body", "runtime/src/dynamics/"),
+        ("fn check_matrix", "runtime/src/dynamics/"),
+        ("fn check_vector", "runtime/src/dynamics/"),
+        ("fn check_finite", "runtime/src/dynamics/"),
+        ("trait Dynamics", "runtime/src/dynamics/"),
+        ("struct SplitMix64", "runtime/src/rng.rs"),
+    ];
+    for (item, home) in homes {
+        let found = definitions("runtime/src", item);
+        assert_eq!(found.len(), 1, "`{item}` must be defined once, in {home}: found at {found:?}");
+        assert!(found[0].contains(home), "`{item}` is defined at {} instead of in {home}", found[0]);
+    }
+}
+
+#[test]
+fn library_errors_are_typed() {
+    let mut hits = Vec::new();
+    for dir in ["runtime/src", "codegen/src", "tests/src", "benches/src"] {
+        for file in sources(dir) {
+            for (line, c) in code(&file) {
+                let compact: String = c.chars().filter(|ch| !ch.is_whitespace()).collect();
+                if compact.contains("Result<") && (compact.contains(",String>") || compact.contains(",String)>")) {
+                    hits.push(format!("{}:{line}: {}", file.display(), c.trim()));
+                }
+            }
+        }
+    }
+    assert!(hits.is_empty(), "rule broken: errors are typed (no Result<_, String> in a library)\n{}", hits.join("\n"));
 }

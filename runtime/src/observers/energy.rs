@@ -13,9 +13,7 @@
 
 use super::momentum::Discretization;
 use super::{Friction, ObserverError};
-use crate::dynamics::Dynamics;
-use crate::dynamics::check_finite;
-use crate::dynamics::check_len;
+use crate::dynamics::{Dynamics, check_finite, check_len};
 use crate::spatial::Real;
 
 /// The energy observer (see the [module docs](self)).

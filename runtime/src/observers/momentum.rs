@@ -29,9 +29,7 @@ use nalgebra::DVector;
 
 use super::{Friction, ObserverError};
 use crate::Robot;
-use crate::dynamics::Dynamics;
-use crate::dynamics::check_finite;
-use crate::dynamics::check_len;
+use crate::dynamics::{Dynamics, check_finite, check_len};
 use crate::spatial::Real;
 
 /// How the residual's integral is discretized (see the [module docs](self)).

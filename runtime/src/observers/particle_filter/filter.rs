@@ -6,9 +6,7 @@ use nalgebra::DMatrix;
 
 use super::fit::fit;
 use super::{CpfConfig, CpfEstimate, EstimateMode, ForceConstraint, MAX_CONE_EDGES, Particle};
-use crate::dynamics::check_finite;
-use crate::dynamics::check_len;
-use crate::dynamics::{Dynamics, check_body};
+use crate::dynamics::{Dynamics, check_body, check_finite, check_len};
 use crate::model::Collision;
 use crate::observers::ObserverError;
 use crate::observers::contact::{

@@ -4,9 +4,7 @@
 use nalgebra::DVector;
 
 use super::VelocityEstimator;
-use crate::dynamics::Dynamics;
-use crate::dynamics::check_finite;
-use crate::dynamics::check_len;
+use crate::dynamics::{Dynamics, check_finite, check_len};
 use crate::observers::ObserverError;
 use crate::spatial::Real;
 

@@ -4,9 +4,7 @@
 use nalgebra::DMatrix;
 
 use crate::Robot;
-use crate::dynamics::Dynamics;
-use crate::dynamics::check_finite;
-use crate::dynamics::check_len;
+use crate::dynamics::{Dynamics, check_finite, check_len};
 use crate::observers::ObserverError;
 use crate::rng::SplitMix64;
 use crate::sample_models::random_state;

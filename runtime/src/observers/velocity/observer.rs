@@ -6,9 +6,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::VelocityEstimator;
 use crate::Robot;
-use crate::dynamics::Dynamics;
-use crate::dynamics::check_finite;
-use crate::dynamics::check_len;
+use crate::dynamics::{Dynamics, check_finite, check_len};
 use crate::observers::{Friction, ObserverError};
 use crate::spatial::Real;
 

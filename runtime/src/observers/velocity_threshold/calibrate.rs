@@ -4,9 +4,11 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::thresholds::{MAX_BIN_INDEX, MAX_BINS};
-use super::{JointThresholds, Lowpass, VelocityBin, VelocityThresholdError, VelocityThresholds, compensate, positive};
-use crate::dynamics::check_finite;
-use crate::dynamics::check_len;
+use super::{
+    CalibrationProblem, JointThresholds, Lowpass, VelocityBin, VelocityThresholdError, VelocityThresholds, compensate,
+    positive,
+};
+use crate::dynamics::{check_finite, check_len};
 use crate::observers::ObserverError;
 use crate::observers::momentum::{Discretization, MomentumConfig};
 use crate::spatial::Real;
@@ -162,10 +164,7 @@ impl VelocityThresholds {
             return Err(opt("relative_margin", "must be a finite number ≥ 0"));
         }
         if log.dof() == 0 || log.is_empty() {
-            return Err(VelocityThresholdError::Calibration {
-                joint: 0,
-                problem: "the log has no samples (or no joints); record a collision-free run".into(),
-            });
+            return Err(VelocityThresholdError::Calibration { joint: 0, problem: CalibrationProblem::EmptyLog });
         }
         let joints =
             (0..log.dof()).map(|i| calibrate_joint(Column { log, i }, options)).collect::<Result<Vec<_>, _>>()?;
@@ -192,7 +191,7 @@ impl Design {
     /// Uniform bins of width `options.resolution` over the joint's velocities, and the affine
     /// piece each bin uses (its own when well sampled, else the nearest well-sampled bin's). Also
     /// returns the samples per bin. `offset` is left at 0.
-    fn new(col: Column<'_>, options: &CalibrationOptions) -> Result<(Self, Vec<usize>), String> {
+    fn new(col: Column<'_>, options: &CalibrationOptions) -> Result<(Self, Vec<usize>), CalibrationProblem> {
         let len = col.log.len();
         let w = options.resolution;
         let (lo, hi) =
@@ -201,9 +200,7 @@ impl Design {
         let last = (hi / w).floor();
         let nbins_f = last - first + 1.0;
         if !(nbins_f.is_finite() && nbins_f <= MAX_BINS as Real && first.abs() < MAX_BIN_INDEX) {
-            return Err(format!(
-                "velocities span [{lo}, {hi}], more than {MAX_BINS} bins of {w}; increase `resolution`"
-            ));
+            return Err(CalibrationProblem::TooManyBins { lo, hi, width: w, max_bins: MAX_BINS });
         }
         let nbins = nbins_f as usize;
         let mut design = Design {
@@ -221,11 +218,7 @@ impl Design {
         }
         design.pieces = (0..nbins).filter(|&b| counts[b] >= options.min_samples).collect();
         if design.pieces.is_empty() {
-            return Err(format!(
-                "no velocity bin of {w} has {} samples ({len} samples in all); record a longer run or \
-                 increase `resolution`",
-                options.min_samples
-            ));
+            return Err(CalibrationProblem::SparseBins { width: w, min_samples: options.min_samples, samples: len });
         }
         for b in 0..nbins {
             // Nearest well-sampled bin (ties: the lower one).
@@ -292,7 +285,7 @@ impl Column<'_> {
 
 /// The thresholds of joint `col.i`: the fit (41), then the bounds (28).
 fn calibrate_joint(col: Column<'_>, options: &CalibrationOptions) -> Result<JointThresholds, VelocityThresholdError> {
-    let fail = |problem: String| VelocityThresholdError::Calibration { joint: col.i, problem };
+    let fail = |problem| VelocityThresholdError::Calibration { joint: col.i, problem };
     let log = col.log;
     let len = log.len();
     let (mut design, counts) = Design::new(col, options).map_err(fail)?;
@@ -320,7 +313,12 @@ fn calibrate_joint(col: Column<'_>, options: &CalibrationOptions) -> Result<Join
 
 /// The parameters of (41), `[γ h_rms, piece parameters…]`, by the normal equations with a tiny
 /// ridge and Cholesky; `h_rms` is `None` when `γ` is not fitted.
-fn least_squares(col: Column<'_>, design: &Design, lp: &Lowpass, h_rms: Option<Real>) -> Result<DVector<Real>, String> {
+fn least_squares(
+    col: Column<'_>,
+    design: &Design,
+    lp: &Lowpass,
+    h_rms: Option<Real>,
+) -> Result<DVector<Real>, CalibrationProblem> {
     let p = design.params();
     // Normal equations of (41): rows [ĥ/h_rms, K/(s+K) φ_1(q̇), …].
     let mut ata = DMatrix::<Real>::zeros(p, p);
@@ -374,13 +372,11 @@ fn least_squares(col: Column<'_>, design: &Design, lp: &Lowpass, h_rms: Option<R
     let theta = match ata.cholesky() {
         Some(ch) => ch.solve(&atb),
         None => {
-            return Err("the least-squares system of eq. (41) is singular; record a run that excites \
-                 the joint at varied velocities"
-                .into());
+            return Err(CalibrationProblem::Singular);
         }
     };
     if theta.iter().any(|v| !v.is_finite()) {
-        return Err("the least-squares solution of eq. (41) is not finite".into());
+        return Err(CalibrationProblem::NonFinite);
     }
     Ok(theta)
 }

@@ -2,8 +2,7 @@
 //! the rule (30) with the thresholds `LT`, `UT` of eqs. (31)–(32).
 
 use super::{Lowpass, VelocityThresholds, compensate};
-use crate::dynamics::check_finite;
-use crate::dynamics::check_len;
+use crate::dynamics::{check_finite, check_len};
 use crate::observers::ObserverError;
 use crate::spatial::Real;
 

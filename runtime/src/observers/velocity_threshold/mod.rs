@@ -60,7 +60,7 @@
 //!   [`CalibrationOptions::margin`], and relative to the joint's residual level,
 //!   [`CalibrationOptions::relative_margin`]). Without them a new trajectory can exceed the
 //!   calibration's per-bin extremes by the noise and by the lag: on the simulated YuMi arm of
-//!   `tests/velocity_threshold.rs` the unwidened rule fires on 17.8 % of the samples of a second
+//!   `runtime/tests/velocity_threshold/yumi.rs` the unwidened rule fires on 17.8 % of the samples of a second
 //!   collision-free trajectory, the widened one (`spread` 2, `relative_margin` 0.5, `margin`
 //!   2 mN·m) on none.
 //! * **Detection** is `r̂_c ∉ [L(q̇), U(q̇)]`, which is (30) rearranged; [`VelocityDetector`] also
@@ -134,8 +134,51 @@ pub enum VelocityThresholdError {
         /// Joint index (0-based).
         joint: usize,
         /// What is wrong, and what to change.
-        problem: String,
+        problem: CalibrationProblem,
     },
+}
+
+/// Why the log cannot determine one joint's thresholds (inside
+/// [`VelocityThresholdError::Calibration`]); each message says what to change.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum CalibrationProblem {
+    /// The log is empty or has no joints.
+    #[error("the log has no samples (or no joints); record a collision-free run")]
+    EmptyLog,
+    /// The joint's velocities span more bins of the chosen width than a calibration holds.
+    #[error("velocities span [{lo}, {hi}], more than {max_bins} bins of {width}; increase `resolution`")]
+    TooManyBins {
+        /// Lowest velocity in the log.
+        lo: Real,
+        /// Highest velocity in the log.
+        hi: Real,
+        /// Bin width (`resolution`).
+        width: Real,
+        /// Most bins per joint.
+        max_bins: usize,
+    },
+    /// No velocity bin has enough samples to fit its piece.
+    #[error(
+        "no velocity bin of {width} has {min_samples} samples ({samples} samples in all); record a longer run \
+         or increase `resolution`"
+    )]
+    SparseBins {
+        /// Bin width (`resolution`).
+        width: Real,
+        /// Samples a bin needs (`min_samples`).
+        min_samples: usize,
+        /// Samples in the log.
+        samples: usize,
+    },
+    /// The normal equations of eq. (41) are singular: the log does not excite the joint enough.
+    #[error(
+        "the least-squares system of eq. (41) is singular; record a run that excites the joint at varied velocities"
+    )]
+    Singular,
+    /// The least-squares solution has a non-finite entry.
+    #[error("the least-squares solution of eq. (41) is not finite")]
+    NonFinite,
 }
 
 /// `Ok` for a positive finite `v`; otherwise the error an observer gives for a bad setting.

@@ -2,8 +2,7 @@
 //! residual and the observer's inputs.
 
 use super::{Lowpass, positive};
-use crate::dynamics::check_finite;
-use crate::dynamics::check_len;
+use crate::dynamics::{check_finite, check_len};
 use crate::observers::momentum::MomentumConfig;
 use crate::observers::{Friction, ObserverError};
 use crate::spatial::Real;
