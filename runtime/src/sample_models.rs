@@ -1,6 +1,6 @@
 //! Random robots and states for tests, benchmarks and sampling-based bounds (the velocity
 //! observer's gain, [`crate::observers::velocity`]), after Pinocchio's
-//! `buildModels::humanoidRandom` and `randomConfiguration`).
+//! `buildModels::humanoidRandom` and `randomConfiguration`.
 //!
 //! Everything is driven by a seeded [`SplitMix64`] generator, so a seed always gives the same robot.
 
