@@ -20,6 +20,8 @@ use resgen_runtime::observers::velocity_threshold::VelocityThresholdError;
 use resgen_runtime::sim::ScenarioError;
 use serde_json::Value;
 
+use crate::output::{OutputProblem, number};
+
 /// The samples file format, for error messages.
 pub const SAMPLES_FORMAT: &str = r#"{"samples":[{"q":[..],"qd":[..],"qdd":[..]}, ..]}"#;
 
@@ -44,6 +46,46 @@ pub enum Error {
     /// log too short or not exciting a joint; the message says what to change).
     #[error(transparent)]
     Thresholds(#[from] VelocityThresholdError),
+    /// The calibration cannot determine a joint's thresholds from the log: too few samples in every
+    /// velocity bin, or a joint the log does not excite (the message says what to change).
+    #[error("calibration of joint {joint} ({name}): {problem}")]
+    CalibrationJoint {
+        /// The joint (1-based, as `resgen info` lists them).
+        joint: usize,
+        /// Its name.
+        name: String,
+        /// What is wrong, and what to change.
+        problem: String,
+    },
+    /// `resgen calibrate --resolution` is too fine for the log: a joint's velocities would span
+    /// more bins than a calibration holds. Use at least the resolution the message gives.
+    #[error(
+        "--resolution {}: the velocities of joint {joint} ({name}) span [{}, {}] {unit}, more than {} bins of \
+         that width; use --resolution {} or more (enough for every joint)",
+        number(*resolution),
+        number(*low),
+        number(*high),
+        number(*max_bins),
+        number(*least)
+    )]
+    Resolution {
+        /// The resolution given.
+        resolution: f64,
+        /// The joint (1-based).
+        joint: usize,
+        /// Its name.
+        name: String,
+        /// Its smallest and largest logged velocity.
+        low: f64,
+        /// See `low`.
+        high: f64,
+        /// `rad/s` or `m/s`.
+        unit: &'static str,
+        /// The most bins a calibration holds.
+        max_bins: f64,
+        /// The finest resolution that fits.
+        least: f64,
+    },
     /// A scenario file cannot be read, or does not fit the robot.
     #[error(transparent)]
     Scenario(#[from] ScenarioFileError),
@@ -92,7 +134,8 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
-    /// An output file cannot be written: check that its directory exists and is writable.
+    /// An output file cannot be written after the checks passed (a full disk, a directory changed
+    /// meanwhile): check its directory.
     #[error("{}: {source}", path.display())]
     Write {
         /// The file.
@@ -100,6 +143,57 @@ pub enum Error {
         /// Why.
         #[source]
         source: std::io::Error,
+    },
+    /// An output path cannot be used (checked before the work starts): a directory, a read-only
+    /// file, under a file, or in a directory that cannot be written.
+    #[error("{option} {}: {problem}", path.display())]
+    OutputPath {
+        /// The option that names it (`--out`).
+        option: &'static str,
+        /// The path given.
+        path: PathBuf,
+        /// What is wrong.
+        #[source]
+        problem: OutputProblem,
+    },
+    /// An output is one of the command's inputs (also through a link): choose another output path.
+    #[error(
+        "{option} {} is the same file as {what} {}: an output never overwrites an input; choose another path",
+        output.display(),
+        input.display()
+    )]
+    OutputIsInput {
+        /// The output's option (`--residuals`).
+        option: &'static str,
+        /// The output path.
+        output: PathBuf,
+        /// The input's option or role (`--log`, `the robot file`).
+        what: &'static str,
+        /// The input path.
+        input: PathBuf,
+    },
+    /// Two outputs of a command are one file: give each its own path.
+    #[error(
+        "{first} {} and {second} {} {}: give each output its own path",
+        first_path.display(),
+        second_path.display(),
+        if *case_only {
+            "differ only in letter case (one file on a case-insensitive file system)"
+        } else {
+            "are the same file"
+        }
+    )]
+    SameOutput {
+        /// The first output's option.
+        first: &'static str,
+        /// Its path.
+        first_path: PathBuf,
+        /// The second output's option.
+        second: &'static str,
+        /// Its path.
+        second_path: PathBuf,
+        /// Whether the paths differ only in letter case.
+        case_only: bool,
     },
     /// A samples file is not JSON of the expected shape ([`SAMPLES_FORMAT`]).
     #[error("{}: not a valid samples file: {source}; expected {SAMPLES_FORMAT}", path.display())]
@@ -133,7 +227,8 @@ pub enum Error {
     /// Writing to stdout failed (other than a closed pipe, which is not an error).
     #[error("cannot write to stdout: {0}")]
     Stdout(#[source] std::io::Error),
-    /// The residual plot cannot be drawn or written: check the `--plot` path.
+    /// The residual plot cannot be drawn (it is drawn in memory, so a bug in resgen; writing it is
+    /// [`Error::Write`]).
     #[error("{}: cannot draw the plot: {source}", path.display())]
     Plot {
         /// The SVG file.
@@ -334,6 +429,23 @@ pub enum Error {
         /// Why.
         #[source]
         source: std::io::Error,
+    },
+    /// `resgen generate --out` names a non-empty directory that resgen did not write: choose a new
+    /// or empty directory, or pass `--force` to replace its `Cargo.toml` and `src/lib.rs`.
+    #[error(
+        "{}: the directory is not empty and is not a crate written by resgen ({}); choose a new or empty \
+         directory, or pass --force to replace its Cargo.toml and src/lib.rs",
+        dir.display(),
+        match file {
+            Some(f) => format!("{} does not start with the \"@generated by resgen\" header", f.display()),
+            None => "it has no Cargo.toml or src/lib.rs".to_string(),
+        }
+    )]
+    NotResgenCrate {
+        /// The directory.
+        dir: PathBuf,
+        /// Its `Cargo.toml` or `src/lib.rs` without the header (`None`: it has neither).
+        file: Option<PathBuf>,
     },
     /// A directory cannot be resolved to its canonical path.
     #[error("{}: {source}", path.display())]

@@ -22,7 +22,8 @@
 //! reads and checks the inputs, and formats the outputs. Each subcommand's module owns its
 //! arguments and its `run`; the robot is loaded by [`robot::RobotArgs`]. Errors ([`error::Error`])
 //! go to stderr as `error: <message>` with exit code 1; usage errors (unknown option, malformed
-//! `--lock`) exit with code 2, as clap does.
+//! `--lock`, a number outside its option's range ([`values`]), a joint locked twice) exit with
+//! code 2, as clap does.
 
 mod commands;
 mod error;
@@ -30,10 +31,12 @@ mod ondemand;
 mod ops;
 mod output;
 mod robot;
+mod values;
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::error::ErrorKind;
+use clap::{CommandFactory, Parser, Subcommand};
 
 use crate::commands::{calibrate, compare, detect, eval, generate, info, simulate};
 use crate::error::Error;
@@ -66,6 +69,35 @@ enum Command {
     Calibrate(calibrate::CalibrateArgs),
 }
 
+impl Command {
+    /// The subcommand's name and robot options.
+    fn robot(&self) -> (&'static str, &robot::RobotArgs) {
+        match self {
+            Command::Eval(args) => ("eval", &args.robot),
+            Command::Info(args) => ("info", &args.robot),
+            Command::Generate(args) => ("generate", &args.robot),
+            Command::Compare(args) => ("compare", &args.robot),
+            Command::Simulate(args) => ("simulate", &args.robot),
+            Command::Detect(args) => ("detect", &args.robot),
+            Command::Calibrate(args) => ("calibrate", &args.robot),
+        }
+    }
+}
+
+/// Checks what clap cannot see option by option (a joint locked twice, a parameter given twice);
+/// a problem is a usage error (exit code 2) under the subcommand's usage line.
+fn check_command_line(cli: &Cli) {
+    let (name, robot) = cli.command.robot();
+    if let Err(message) = robot.check_repeats() {
+        let mut command = Cli::command();
+        command.build();
+        if let Some(sub) = command.find_subcommand_mut(name) {
+            sub.error(ErrorKind::ArgumentConflict, message).exit();
+        }
+        Cli::command().error(ErrorKind::ArgumentConflict, message).exit();
+    }
+}
+
 /// Runs one subcommand.
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
@@ -80,7 +112,9 @@ fn run(cli: Cli) -> Result<(), Error> {
 }
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    let cli = Cli::parse();
+    check_command_line(&cli);
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
             eprintln!("error: {error}");
@@ -95,7 +129,6 @@ mod tests {
 
     #[test]
     fn cli_definition_is_consistent() {
-        use clap::CommandFactory;
         Cli::command().debug_assert();
     }
 }

@@ -27,6 +27,26 @@ pub struct RobotArgs {
 }
 
 impl RobotArgs {
+    /// Checks that no joint is locked twice and no parameter given twice (the second value would
+    /// silently win or fail late).
+    ///
+    /// # Errors
+    /// The message for clap's usage error, naming the option, the name and both values.
+    pub fn check_repeats(&self) -> Result<(), String> {
+        for (option, what, list) in
+            [("--lock", "lock each joint once", &self.locks), ("--param", "give each parameter once", &self.params)]
+        {
+            for (k, (name, value)) in list.iter().enumerate() {
+                if let Some((_, first)) = list[..k].iter().find(|(n, _)| n == name) {
+                    return Err(format!(
+                        "{option} {name} is given twice ({name}={first}, then {name}={value}); {what}"
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The locks and parameters.
     pub fn options(&self) -> LoadOptions {
         LoadOptions { locks: self.locks.clone(), params: self.params.clone() }

@@ -34,8 +34,8 @@ pub struct CompareArgs {
     /// tests/reference/README.md); its model.locked_joints are locked unless --lock is given.
     #[arg(long, value_name = "FILE.json")]
     pub reference: Option<PathBuf>,
-    /// Number of random states (fixed seed).
-    #[arg(long, value_name = "N", default_value_t = 200)]
+    /// Number of random states (fixed seed; at most 1000000).
+    #[arg(long, value_name = "N", default_value_t = 200, value_parser = crate::values::samples)]
     pub samples: usize,
     /// Tolerance (default: 1e-10 relative for generated vs runtime, 1e-9 absolute + relative against
     /// the reference).

@@ -37,8 +37,13 @@ pub struct SimulateArgs {
 /// (and the ground truth) and says so on stderr.
 ///
 /// # Errors
-/// As [`simulate_files`], and when an output file cannot be written.
+/// When an output path cannot be used or is an input (checked first), as [`simulate_files`], and
+/// when an output file cannot be written.
 pub fn run(args: &SimulateArgs) -> Result<(), Error> {
+    crate::output::check_outputs(
+        &[("the robot file", Some(&args.robot.robot)), ("--scenario", Some(&args.scenario))],
+        &[("--out", Some(&args.out)), ("--truth", args.truth.as_deref())],
+    )?;
     let (description, robot) = args.robot.load_with_description()?;
     let (log, truth) = simulate_files(&robot, &description, &args.scenario, !args.no_velocity)?;
     write(&args.out, &log)?;

@@ -16,6 +16,7 @@ use resgen_runtime::spatial::Real;
 use crate::error::Error;
 use crate::output::print_stdout;
 use crate::robot::RobotArgs;
+use crate::values::positive;
 
 /// Arguments of `resgen detect`.
 #[derive(Debug, Args)]
@@ -26,30 +27,36 @@ pub struct DetectArgs {
     /// The log (CSV `t,q1..qn[,qd1..qdn],tau1..taun`).
     #[arg(long, value_name = "LOG.csv")]
     pub log: PathBuf,
-    /// Observer gain K_o (1/s) on every joint.
-    #[arg(long, value_name = "K", default_value_t = 100.0)]
+    /// Observer gain K_o (1/s, > 0) on every joint.
+    #[arg(long, value_name = "K", default_value_t = 100.0, value_parser = positive("1/s"))]
     pub gain: Real,
-    /// One threshold for every joint (N·m or N). Default: derived from the log's residuals.
-    #[arg(long, value_name = "T", conflicts_with = "thresholds")]
+    /// One threshold for every joint (N·m or N, > 0). Default: derived from the log's residuals.
+    #[arg(long, value_name = "T", conflicts_with = "thresholds", value_parser = positive("N·m or N"))]
     pub threshold: Option<Real>,
-    /// One threshold per joint, comma-separated.
-    #[arg(long, value_name = "t1,..,tn", value_delimiter = ',', conflicts_with = "calibration")]
+    /// One threshold per joint, comma-separated (each > 0).
+    #[arg(
+        long,
+        value_name = "t1,..,tn",
+        value_delimiter = ',',
+        conflicts_with = "calibration",
+        value_parser = positive("N·m or N")
+    )]
     pub thresholds: Option<Vec<Real>>,
     /// Velocity-based thresholds from `resgen calibrate` (their gain is used).
     #[arg(long, value_name = "THRESHOLDS.json", conflicts_with = "threshold")]
     pub calibration: Option<PathBuf>,
-    /// Also run the energy residual with this threshold (W) and require it for a collision (the
-    /// combined rule of Haddadin et al.: energy and at least one momentum component together).
-    #[arg(long, value_name = "W")]
+    /// Also run the energy residual with this threshold (W, > 0) and require it for a collision
+    /// (the combined rule of Haddadin et al.: energy and at least one momentum component together).
+    #[arg(long, value_name = "W", value_parser = positive("W"))]
     pub energy: Option<Real>,
-    /// Gain of the energy residual (1/s).
-    #[arg(long, value_name = "K", default_value_t = 50.0)]
+    /// Gain of the energy residual (1/s, > 0).
+    #[arg(long, value_name = "K", default_value_t = 50.0, value_parser = positive("1/s"))]
     pub energy_gain: Real,
     /// Velocity source (default: measured if the log has qd columns, else difference).
     #[arg(long, value_enum)]
     pub velocity: Option<VelocityArg>,
-    /// Gain k₀ of the velocity observer (1/s), with `--velocity observer`.
-    #[arg(long, value_name = "K0", default_value_t = 50.0)]
+    /// Gain k₀ of the velocity observer (1/s, > 0), with `--velocity observer`.
+    #[arg(long, value_name = "K0", default_value_t = 50.0, value_parser = positive("1/s"))]
     pub velocity_gain: Real,
     /// Report actuator faults (one-to-one isolation) instead of link collisions.
     #[arg(long)]
@@ -128,13 +135,22 @@ impl DetectArgs {
     }
 }
 
-/// `resgen detect`: loads the robot (warnings on stderr) and the log, detects, prints a summary on
-/// stderr, writes the residual traces and the plot when asked, and prints the events on stdout.
+/// `resgen detect`: checks the output paths, loads the robot (warnings on stderr) and the log,
+/// detects, prints a summary on stderr, writes the residual traces and the plot when asked, and
+/// prints the events on stdout.
 ///
 /// # Errors
-/// When the robot, the log or the calibration cannot be read, detection cannot run on the log, or
-/// an output file cannot be written.
+/// When an output path cannot be used or is an input, the robot, the log or the calibration cannot
+/// be read, detection cannot run on the log, or an output file cannot be written.
 pub fn run(args: &DetectArgs) -> Result<(), Error> {
+    crate::output::check_outputs(
+        &[
+            ("the robot file", Some(&args.robot.robot)),
+            ("--log", Some(&args.log)),
+            ("--calibration", args.calibration.as_deref()),
+        ],
+        &[("--residuals", args.residuals.as_deref()), ("--plot", args.plot.as_deref())],
+    )?;
     let robot = args.robot.load()?;
     let log = Log::read(&args.log, robot.dof())?;
     let options = args.options(&log)?;

@@ -25,6 +25,8 @@ const LABEL_ROW: u32 = 16;
 const LABEL_ROWS: usize = 3;
 /// Height of one panel (px).
 const PANEL: u32 = 122;
+/// Height of the note that replaces the panels of a robot without degrees of freedom (px).
+const NO_PANELS: u32 = 40;
 /// Height of the time axis under the last panel (px).
 const AXIS: u32 = 44;
 /// Width of the residual-axis labels (px).
@@ -62,31 +64,43 @@ type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 type Drawn<T> = Result<T, DrawingAreaErrorKind<std::io::Error>>;
 
 /// Plots every residual component with its ± threshold band and the detected events (SVG), like
-/// the papers' residual figures.
+/// the papers' residual figures, and writes the figure to `path` ([`crate::output::write_output`]).
+/// A robot without degrees of freedom has no residuals: its figure says so under the legend.
 ///
 /// # Errors
-/// When the SVG file cannot be written.
+/// When the figure cannot be drawn or the SVG file cannot be written.
 pub fn plot(det: &Detection, robot: &Robot, path: &Path) -> Result<(), Error> {
-    crate::output::prepare_output(path)?;
-    let err = |source| Error::Plot { path: path.to_path_buf(), source };
+    let mut svg = String::new();
+    draw(det, robot, &mut svg).map_err(|source| Error::Plot { path: path.to_path_buf(), source })?;
+    crate::output::write_output(path, svg.as_bytes())
+}
+
+/// Draws the figure into `svg`.
+fn draw(det: &Detection, robot: &Robot, svg: &mut String) -> Drawn<()> {
     let panels = panels(det, robot);
     let time = time_axis(det);
     let labels = event_labels(&det.events, robot, &time);
     let rows = labels.iter().map(|l| l.row + 1).max().unwrap_or(0) as u32;
-    let height = LEGEND + 4 + LABEL_ROW * rows + PANEL * panels.len() as u32 + AXIS;
-    let root = SVGBackend::new(path, (WIDTH, height)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
+    let body = if panels.is_empty() { NO_PANELS } else { PANEL * panels.len() as u32 + AXIS };
+    let height = LEGEND + 4 + LABEL_ROW * rows + body;
+    let root = SVGBackend::with_string(svg, (WIDTH, height)).into_drawing_area();
+    root.fill(&WHITE)?;
     let (legend, rest) = root.split_vertically(LEGEND);
     let (label_area, mut rest) = rest.split_vertically(4 + LABEL_ROW * rows);
-    draw_legend(&legend).map_err(err)?;
-    draw_event_labels(&label_area, &labels).map_err(err)?;
+    draw_legend(&legend)?;
+    draw_event_labels(&label_area, &labels)?;
+    if panels.is_empty() {
+        let text = format!("no residuals to plot: robot {} has no degrees of freedom", robot.name());
+        let style = (FONT, LARGE).into_font().color(&TEXT).pos(Pos::new(HPos::Left, VPos::Center));
+        rest.draw(&Text::new(text, ((MARGIN.0 + Y_AXIS) as i32, (NO_PANELS / 2) as i32), style))?;
+    }
     for (i, panel) in panels.iter().enumerate() {
         let last = i + 1 == panels.len();
         let (area, below) = rest.split_vertically(if last { PANEL + AXIS } else { PANEL });
         rest = below;
-        draw_panel(&area, panel, &time, &det.events, last).map_err(err)?;
+        draw_panel(&area, panel, &time, &det.events, last)?;
     }
-    root.present().map_err(err)?;
+    root.present()?;
     Ok(())
 }
 
