@@ -10,7 +10,9 @@ use resgen_runtime::detect::calibration_data;
 use resgen_runtime::io::calibration;
 use resgen_runtime::io::log::Log;
 use resgen_runtime::model::JointKind;
-use resgen_runtime::observers::velocity_threshold::{CalibrationOptions, VelocityThresholdError, VelocityThresholds};
+use resgen_runtime::observers::velocity_threshold::{
+    self, CalibrationOptions, VelocityThresholdError, VelocityThresholds,
+};
 use resgen_runtime::spatial::Real;
 
 use crate::error::Error;
@@ -19,9 +21,9 @@ use crate::values::{non_negative, positive, spread};
 
 /// The most velocity bins of a joint a calibration holds (the limit of
 /// [`VelocityThresholds::calibrate`]).
-const MAX_BINS: Real = 100_000.0;
+const MAX_BINS: Real = velocity_threshold::MAX_BINS as Real;
 /// Bin indices stay below 2⁵² (the same limit).
-const MAX_BIN_INDEX: Real = 4_503_599_627_370_496.0;
+const MAX_BIN_INDEX: Real = velocity_threshold::MAX_BIN_INDEX;
 
 /// Arguments of `resgen calibrate`.
 #[derive(Debug, Args)]

@@ -414,7 +414,7 @@ fn set_bounds(
     let bounds: Vec<(Real, Real)> = (0..nbins)
         .map(|b| {
             if well(b) {
-                let near = b.saturating_sub(options.spread)..=(b + options.spread).min(nbins - 1);
+                let near = b.saturating_sub(options.spread)..=b.saturating_add(options.spread).min(nbins - 1);
                 near.filter(|&c| well(c)).fold((lower[b], upper[b]), |(l, u), c| (l.min(lower[c]), u.max(upper[c])))
             } else {
                 (env_lo.min(lower[b]), env_hi.max(upper[b]))

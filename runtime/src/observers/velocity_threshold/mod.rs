@@ -98,7 +98,7 @@ mod thresholds;
 pub use calibrate::{CalibrationData, CalibrationOptions};
 pub use detector::VelocityDetector;
 pub use model_torque::ModelTorque;
-pub use thresholds::{InvalidThresholds, JointThresholds, VelocityBin, VelocityThresholds};
+pub use thresholds::{InvalidThresholds, JointThresholds, MAX_BIN_INDEX, MAX_BINS, VelocityBin, VelocityThresholds};
 
 use super::ObserverError;
 use super::momentum::Discretization;

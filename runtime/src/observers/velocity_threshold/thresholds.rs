@@ -4,10 +4,10 @@
 use crate::observers::momentum::Discretization;
 use crate::spatial::Real;
 
-/// Largest number of bins per joint a calibration may create.
-pub(super) const MAX_BINS: usize = 100_000;
+/// Largest number of bins per joint a calibration may create (memory: a few words per bin).
+pub const MAX_BINS: usize = 100_000;
 /// Largest magnitude of a bin index (integers are exact in `f64` up to 2⁵³).
-pub(super) const MAX_BIN_INDEX: Real = 4_503_599_627_370_496.0; // 2^52
+pub const MAX_BIN_INDEX: Real = 4_503_599_627_370_496.0; // 2^52
 
 /// Why thresholds assembled from their parts ([`JointThresholds::new`], [`VelocityThresholds::new`])
 /// were refused.
