@@ -55,7 +55,7 @@ pub enum Error {
         /// Its name.
         name: String,
         /// What is wrong, and what to change.
-        problem: String,
+        problem: resgen_runtime::observers::velocity_threshold::CalibrationProblem,
     },
     /// `resgen calibrate --resolution` is too fine for the log: a joint's velocities would span
     /// more bins than a calibration holds. Use at least the resolution the message gives.
