@@ -10,6 +10,7 @@
 
 pub mod coriolis;
 pub mod crba;
+pub mod elastic;
 pub mod energy;
 pub mod fk;
 pub mod jacobian;

@@ -13,6 +13,8 @@
 mod common;
 #[cfg(feature = "dh")]
 pub mod dh;
+#[cfg(feature = "elastic")]
+pub mod elastic;
 #[cfg(feature = "par")]
 pub mod par;
 #[cfg(feature = "urdf")]
