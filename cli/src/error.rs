@@ -239,6 +239,21 @@ pub enum Error {
     },
 
     // --- Samples and reports ---
+    /// The samples file of `resgen eval --elastic` lacks the motor states.
+    #[error(
+        "{path}: not a samples file of an elastic robot (every sample needs \"theta\", \"thetad\" and \"thetadd\" \
+         beside q, qd, qdd): {source}"
+    )]
+    MotorJson {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// `resgen eval --elastic --backend generated`: the generated crates hold the rigid model only.
+    #[error("--backend generated evaluates the rigid model only; evaluate an elastic robot with --backend runtime")]
+    ElasticBackend,
     /// A state of a samples file does not fit the robot.
     #[error("{file}: {source}")]
     States {

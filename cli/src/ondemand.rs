@@ -88,6 +88,7 @@ fn evaluate(model: &mut r::Model, s: &State) -> Result<Evaluation, String> {
         potential_energy,
         fk,
         jacobian,
+        elastic: None,
     })
 }
 
@@ -109,6 +110,7 @@ fn run() -> Result<String, String> {
         parents: r::PARENTS.iter().map(|p| p.map_or(-1, |p| p as i64)).collect(),
         gravity: r::GRAVITY,
         frames: r::FRAME_NAMES.iter().map(|s| s.to_string()).collect(),
+        elastic_model: None,
         samples: out,
     };
     let mut json = serde_json::to_string(&report).map_err(|e| format!("cannot serialize the report: {e}"))?;

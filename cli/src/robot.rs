@@ -3,9 +3,10 @@
 
 use std::path::PathBuf;
 
-use clap::Args;
+use clap::{Args, ValueEnum};
 use resgen_runtime::Robot;
 use resgen_runtime::model::RobotBuilder;
+use resgen_runtime::model::elastic::{ElasticModel, ElasticRobot};
 use resgen_runtime::parse::{LoadOptions, load, load_description};
 use resgen_runtime::spatial::Real;
 
@@ -82,6 +83,53 @@ impl RobotArgs {
         let robot = description.build()?;
         print_warnings(&robot);
         Ok((description, robot))
+    }
+}
+
+/// The elastic-joint options of the subcommands that model elastic joints.
+#[derive(Debug, Args)]
+pub struct ElasticArgs {
+    /// Elastic-joint sidecar file: one [joint.NAME] table per moving joint with its stiffness,
+    /// damping, gear ratio and rotor (docs/formats/elastic.md). The joints become elastic, each
+    /// driven through its spring by a rotor on the parent link.
+    #[arg(long, value_name = "FILE.toml")]
+    pub elastic: Option<PathBuf>,
+    /// The elastic-joint model: `complete` (Tomei: the rotors' coupling with the links, N(q)) or
+    /// `spong` (N = 0).
+    #[arg(long, value_enum, value_name = "MODEL", default_value_t = ElasticModelArg::Complete, requires = "elastic")]
+    pub elastic_model: ElasticModelArg,
+}
+
+/// The values of `--elastic-model`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ElasticModelArg {
+    /// Links and rotors coupled through N(q) (seed 000, "A more complete dynamic model").
+    Complete,
+    /// Spong's reduced model, N = 0 (seed 000, "Robots with elastic joints").
+    Spong,
+}
+
+impl ElasticArgs {
+    /// The model chosen.
+    pub fn model(&self) -> ElasticModel {
+        match self.elastic_model {
+            ElasticModelArg::Complete => ElasticModel::Complete,
+            ElasticModelArg::Spong => ElasticModel::Spong,
+        }
+    }
+
+    /// The elastic robot on `robot` when `--elastic` is given (its warnings printed to stderr).
+    ///
+    /// # Errors
+    /// When the sidecar file cannot be read or does not fit the robot (the message names the file,
+    /// the table and the field).
+    pub fn load(&self, robot: &Robot) -> Result<Option<ElasticRobot>, Error> {
+        let Some(path) = &self.elastic else { return Ok(None) };
+        let elastic = resgen_runtime::parse::elastic::load(path, robot.clone())?;
+        for w in elastic.warnings() {
+            eprintln!("warning: {w}");
+        }
+        Ok(Some(elastic))
     }
 }
 

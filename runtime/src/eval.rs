@@ -6,8 +6,10 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::Robot;
+use crate::algorithms::elastic::{self as ealg, ElasticData};
 use crate::algorithms::{Data, coriolis, crba, energy, fk, jacobian, rnea};
 use crate::dynamics::DimensionError;
+use crate::model::elastic::{ElasticModel, ElasticRobot};
 use crate::spatial::Real;
 
 /// One input state.
@@ -56,6 +58,9 @@ pub struct Evaluation {
     pub fk: BTreeMap<String, [[Real; 4]; 4]>,
     /// Jacobian of every named frame's origin, 6 rows `[v; ω]` × n.
     pub jacobian: BTreeMap<String, Vec<Vec<Real>>>,
+    /// The elastic-joint quantities (`resgen eval --elastic`), beside the rigid ones.
+    #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
+    pub elastic: Option<ElasticEvaluation>,
 }
 
 /// The output of `resgen eval`.
@@ -77,6 +82,9 @@ pub struct Report {
     pub gravity: [Real; 3],
     /// Named frames reported in `fk` and `jacobian`.
     pub frames: Vec<String>,
+    /// The elastic-joint model of the `*_full` quantities (`complete` or `spong`), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub elastic_model: Option<String>,
     /// One evaluation per input state.
     pub samples: Vec<Evaluation>,
 }
@@ -97,6 +105,17 @@ pub enum EvalError {
         /// The argument and its lengths.
         #[source]
         source: DimensionError,
+    },
+    /// The samples file does not give one motor state (`theta`, `thetad`, `thetadd`) per state.
+    ///
+    /// Occurs with `resgen eval --elastic` on a samples file written for a rigid robot. Give every
+    /// sample the three motor vectors.
+    #[error("{states} states but {motors} motor states (theta, thetad, thetadd)")]
+    MotorStates {
+        /// Number of states.
+        states: usize,
+        /// Number of motor states.
+        motors: usize,
     },
 }
 
@@ -136,6 +155,7 @@ pub fn evaluate(robot: &Robot, data: &mut Data, s: &State) -> Result<Evaluation,
         potential_energy,
         fk: fks,
         jacobian: jacs,
+        elastic: None,
     })
 }
 
@@ -158,6 +178,118 @@ pub fn report(robot: &Robot, samples: &Samples) -> Result<Report, EvalError> {
         parents: robot.joints().iter().map(|j| j.parent.map_or(-1, |p| p as i64)).collect(),
         gravity: robot.gravity().into(),
         frames: robot.frames().iter().map(|f| f.name.clone()).collect(),
+        elastic_model: None,
         samples: out,
     })
+}
+
+/// The motor side of one input state of `resgen eval --elastic` (read from the same samples file).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub struct MotorState {
+    /// Motor positions through the gear `θ`, length `n`.
+    pub theta: Vec<Real>,
+    /// Their rates `θ̇`.
+    pub thetad: Vec<Real>,
+    /// Their accelerations `θ̈`.
+    pub thetadd: Vec<Real>,
+}
+
+/// The motor sides of the samples file: `{"samples": [{"theta": [..], "thetad": [..], "thetadd": [..]}, ..]}`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub struct MotorSamples {
+    /// One per state of the [`Samples`].
+    pub samples: Vec<MotorState>,
+}
+
+/// The elastic-joint quantities at one state, coordinates `(q, θ)` (`2n`), seed 000 "A more complete
+/// dynamic model"; see [`crate::algorithms::elastic`].
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[allow(non_snake_case)]
+pub struct ElasticEvaluation {
+    /// Motor positions `θ`.
+    pub theta: Vec<Real>,
+    /// Motor velocities `θ̇`.
+    pub thetad: Vec<Real>,
+    /// Motor accelerations `θ̈`.
+    pub thetadd: Vec<Real>,
+    /// `𝓜(q)`, `2n × 2n` rows.
+    pub M_full: Vec<Vec<Real>>,
+    /// Christoffel matrix `𝓢(q, q̇, θ̇)`, `2n × 2n` rows.
+    pub S_full: Vec<Vec<Real>>,
+    /// `𝓢 · (q̇, θ̇)`.
+    pub c_full: Vec<Real>,
+    /// `(g(q), 0)`, rotor masses included.
+    pub g_full: Vec<Real>,
+    /// The coupling `N(q)`: the upper-right `n × n` block of `M_full` (zero for Spong's model).
+    pub N: Vec<Vec<Real>>,
+    /// `½ ẋᵀ 𝓜 ẋ` of links and rotors.
+    pub kinetic_energy_full: Real,
+    /// Gravity (rotor masses included) plus spring energy `½ (θ − q)ᵀ K (θ − q)`.
+    pub potential_energy_full: Real,
+    /// `𝓜 ẍ + c_full + g_full + (−τ_J, τ_J)`: the external joint torque `τ_C` and the motor
+    /// torque `τ` that produce the motion (motor friction not included).
+    pub tau_full: Vec<Real>,
+}
+
+/// Evaluates the elastic quantities at one state with the numeric runtime.
+///
+/// # Errors
+/// When a vector does not have length `n`.
+pub fn evaluate_elastic(
+    robot: &ElasticRobot,
+    model: ElasticModel,
+    data: &mut ElasticData,
+    s: &State,
+    m: &MotorState,
+) -> Result<ElasticEvaluation, DimensionError> {
+    let n = robot.dof();
+    let mm = ealg::mass_matrix(robot, model, data, &s.q)?.clone();
+    let sm = ealg::coriolis_matrix(robot, model, data, &s.q, &s.qd, &m.thetad)?.clone();
+    let xd = nalgebra::DVector::from_iterator(2 * n, s.qd.iter().chain(&m.thetad).copied());
+    let c_full: Vec<Real> = (&sm * xd).iter().copied().collect();
+    let g_full: Vec<Real> = ealg::gravity(robot, data, &s.q)?.iter().copied().collect();
+    let kinetic_energy_full = ealg::kinetic_energy(robot, model, data, &s.q, &s.qd, &m.thetad)?;
+    let potential_energy_full = ealg::potential_energy(robot, data, &s.q, &m.theta)?;
+    let tau_full = ealg::inverse_dynamics(robot, model, data, &s.q, &s.qd, &s.qdd, &m.theta, &m.thetad, &m.thetadd)?;
+    Ok(ElasticEvaluation {
+        theta: m.theta.clone(),
+        thetad: m.thetad.clone(),
+        thetadd: m.thetadd.clone(),
+        N: rows(&mm.view((0, n), (n, n)).clone_owned()),
+        M_full: rows(&mm),
+        S_full: rows(&sm),
+        c_full,
+        g_full,
+        kinetic_energy_full,
+        potential_energy_full,
+        tau_full: tau_full.iter().copied().collect(),
+    })
+}
+
+/// Evaluates all samples with the numeric runtime, rigid quantities of the link robot and elastic
+/// ones of `model`, into a [`Report`].
+///
+/// # Errors
+/// When a state has vectors of the wrong length, or the motor states are not one per state; the
+/// error names the sample (0-based).
+pub fn report_elastic(
+    robot: &ElasticRobot,
+    model: ElasticModel,
+    samples: &Samples,
+    motors: &MotorSamples,
+) -> Result<Report, EvalError> {
+    if motors.samples.len() != samples.samples.len() {
+        return Err(EvalError::MotorStates { states: samples.samples.len(), motors: motors.samples.len() });
+    }
+    let mut out = report(robot.robot(), samples)?;
+    let mut data = ElasticData::new(robot);
+    for (i, (e, m)) in out.samples.iter_mut().zip(&motors.samples).enumerate() {
+        let s = State { q: e.q.clone(), qd: e.qd.clone(), qdd: e.qdd.clone() };
+        e.elastic = Some(
+            evaluate_elastic(robot, model, &mut data, &s, m)
+                .map_err(|source| EvalError::Dimension { sample: i, source })?,
+        );
+    }
+    out.elastic_model = Some(model.name().to_string());
+    Ok(out)
 }

@@ -9,13 +9,14 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 use resgen_runtime::Robot;
-use resgen_runtime::eval::{Evaluation, Report, Samples, report};
+use resgen_runtime::eval::{Evaluation, MotorSamples, Report, Samples, report, report_elastic};
+use resgen_runtime::model::elastic::ElasticRobot;
 use resgen_runtime::spatial::Real;
 use serde_json::Value;
 
 use crate::error::{Error, StateError};
 use crate::output::print_stdout;
-use crate::robot::RobotArgs;
+use crate::robot::{ElasticArgs, RobotArgs};
 
 /// Arguments of `resgen eval`.
 #[derive(Debug, Args)]
@@ -29,6 +30,11 @@ pub struct EvalArgs {
     /// Which implementation computes the values.
     #[arg(long, value_enum, default_value_t = Backend::Runtime)]
     pub backend: Backend,
+    /// Elastic joints: each sample also needs `theta`, `thetad`, `thetadd`, and the report gains
+    /// `M_full`, `S_full`, `c_full`, `g_full`, `N`, `kinetic_energy_full`, `potential_energy_full`
+    /// and `tau_full` in the coordinates (q, θ).
+    #[command(flatten)]
+    pub elastic: ElasticArgs,
 }
 
 /// Implementation that computes the values of `resgen eval`.
@@ -48,11 +54,66 @@ pub enum Backend {
 /// As [`read_samples`], [`runtime_json`] and the on-demand build ([`crate::ondemand::build`]).
 pub fn run(args: &EvalArgs) -> Result<(), Error> {
     let robot = args.robot.load()?;
-    let json = match args.backend {
-        Backend::Runtime => runtime_json(&robot, &args.samples)?,
-        Backend::Generated => generated_json(args, &robot)?,
+    let json = match (args.elastic.load(&robot)?, args.backend) {
+        (Some(elastic), Backend::Runtime) => elastic_json(&elastic, args, &args.samples)?,
+        (Some(_), Backend::Generated) => return Err(Error::ElasticBackend),
+        (None, Backend::Runtime) => runtime_json(&robot, &args.samples)?,
+        (None, Backend::Generated) => generated_json(args, &robot)?,
     };
     print_stdout(&json)
+}
+
+/// `resgen eval --elastic`: the rigid and the elastic quantities of every state, as one line of JSON.
+///
+/// # Errors
+/// As [`read_samples`], when a sample has no motor state or one of the wrong length, and when a
+/// result is not finite.
+fn elastic_json(robot: &ElasticRobot, args: &EvalArgs, path: &Path) -> Result<String, Error> {
+    let samples = read_samples(robot.robot(), path)?;
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+        path: path.to_path_buf(),
+        what: "samples file",
+        source,
+    })?;
+    let motors: MotorSamples =
+        serde_json::from_str(&text).map_err(|source| Error::MotorJson { path: path.to_path_buf(), source })?;
+    check_motors(robot.robot(), &motors).map_err(|source| Error::States { file: file.clone(), source })?;
+    let report = report_elastic(robot, args.elastic.model(), &samples, &motors)
+        .map_err(|source| Error::Eval { file: file.clone(), source })?;
+    to_json(&report, &file)
+}
+
+/// Checks that every motor state has vectors of length `robot.dof()` holding finite numbers.
+///
+/// # Errors
+/// The first motor state with a vector of the wrong length or a non-finite value.
+pub fn check_motors(robot: &Robot, motors: &MotorSamples) -> Result<(), StateError> {
+    let n = robot.dof();
+    for (i, s) in motors.samples.iter().enumerate() {
+        for (name, v) in [("theta", &s.theta), ("thetad", &s.thetad), ("thetadd", &s.thetadd)] {
+            vector_fits(robot, i, name, v, n)?;
+        }
+    }
+    Ok(())
+}
+
+/// Checks one vector of state `sample` (`name`): `n` finite values.
+fn vector_fits(robot: &Robot, sample: usize, name: &'static str, v: &[Real], n: usize) -> Result<(), StateError> {
+    if v.len() != n {
+        return Err(StateError::Length {
+            sample,
+            vector: name,
+            len: v.len(),
+            dof: n,
+            robot: robot.name().to_string(),
+            joints: robot.joints().iter().map(|j| j.name.clone()).collect(),
+        });
+    }
+    if let Some((k, &x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+        return Err(StateError::NotFinite { sample, vector: name, index: k, value: x });
+    }
+    Ok(())
 }
 
 /// `resgen eval --backend generated`: checks the samples, builds the generated code on demand, runs
@@ -171,19 +232,7 @@ pub fn check(robot: &Robot, samples: &Samples) -> Result<(), StateError> {
     let n = robot.dof();
     for (i, s) in samples.samples.iter().enumerate() {
         for (name, v) in [("q", &s.q), ("qd", &s.qd), ("qdd", &s.qdd)] {
-            if v.len() != n {
-                return Err(StateError::Length {
-                    sample: i,
-                    vector: name,
-                    len: v.len(),
-                    dof: n,
-                    robot: robot.name().to_string(),
-                    joints: robot.joints().iter().map(|j| j.name.clone()).collect(),
-                });
-            }
-            if let Some((k, &x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-                return Err(StateError::NotFinite { sample: i, vector: name, index: k, value: x });
-            }
+            vector_fits(robot, i, name, v, n)?;
         }
     }
     Ok(())
@@ -206,6 +255,20 @@ fn first_non_finite(e: &Evaluation) -> Option<String> {
         .or_else(|| vector("potential_energy", &[e.potential_energy]).map(|_| "potential_energy".to_string()))
         .or_else(|| e.fk.iter().find_map(|(f, m)| matrix(&format!("fk[\"{f}\"]"), m)))
         .or_else(|| e.jacobian.iter().find_map(|(f, m)| matrix(&format!("jacobian[\"{f}\"]"), m)))
+        .or_else(|| {
+            let x = e.elastic.as_ref()?;
+            matrix("M_full", &x.M_full)
+                .or_else(|| matrix("S_full", &x.S_full))
+                .or_else(|| vector("c_full", &x.c_full))
+                .or_else(|| vector("g_full", &x.g_full))
+                .or_else(|| vector("tau_full", &x.tau_full))
+                .or_else(|| {
+                    vector("kinetic_energy_full", &[x.kinetic_energy_full]).map(|_| "kinetic_energy_full".into())
+                })
+                .or_else(|| {
+                    vector("potential_energy_full", &[x.potential_energy_full]).map(|_| "potential_energy_full".into())
+                })
+        })
 }
 
 #[cfg(test)]

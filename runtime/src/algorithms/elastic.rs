@@ -167,7 +167,11 @@ pub fn coriolis_matrix<'d>(
 ///
 /// # Errors
 /// When `q` does not have length `n`.
-pub fn gravity<'d>(robot: &ElasticRobot, d: &'d mut ElasticData, q: &[Real]) -> Result<&'d DVector<Real>, DimensionError> {
+pub fn gravity<'d>(
+    robot: &ElasticRobot,
+    d: &'d mut ElasticData,
+    q: &[Real],
+) -> Result<&'d DVector<Real>, DimensionError> {
     check(robot, &[("q", q)])?;
     let n = robot.dof();
     let g = rnea::gravity(robot.rotors_fixed(), &mut d.fixed, q)?;

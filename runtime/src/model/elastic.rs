@@ -224,11 +224,8 @@ impl ElasticRobot {
             ));
         }
         let joints: Vec<ElasticJoint> = joints.into_iter().flatten().collect();
-        let rotors = joints
-            .iter()
-            .enumerate()
-            .map(|(i, p)| place_rotor(&robot, i, p, file))
-            .collect::<Result<Vec<_>, _>>()?;
+        let rotors =
+            joints.iter().enumerate().map(|(i, p)| place_rotor(&robot, i, p, file)).collect::<Result<Vec<_>, _>>()?;
         let with_rotors = rotors_as_bodies(&robot, &joints, &rotors);
         let rotors_fixed = rotors_attached(&robot, &rotors);
         Ok(ElasticRobot { robot, joints, rotors, with_rotors, rotors_fixed, warnings })

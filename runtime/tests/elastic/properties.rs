@@ -77,7 +77,11 @@ fn mass_matrix_rate_is_s_plus_s_transpose() {
                 let mdot = (at(h, &mut d) - at(-h, &mut d)) / (2.0 * h);
                 let s = elastic::coriolis_matrix(&robot, model, &mut d, &q, &qd, &thd).unwrap().clone();
                 let err = max_abs(&(&mdot - (&s + s.transpose())));
-                assert!(err < 1e-6 * (1.0 + max_abs(&mdot)), "{} {model:?}: Ṁ − (S + Sᵀ) = {err}", robot.robot().name());
+                assert!(
+                    err < 1e-6 * (1.0 + max_abs(&mdot)),
+                    "{} {model:?}: Ṁ − (S + Sᵀ) = {err}",
+                    robot.robot().name()
+                );
             }
         }
     }
@@ -150,7 +154,11 @@ fn inverse_dynamics_and_energy_agree_with_the_matrices() {
             assert!(err < 1e-9 * (1.0 + want.amax()), "{} {model:?}: τ error {err}", robot.robot().name());
             let t = elastic::kinetic_energy(&robot, model, &mut d, &q, &qd, &thd).unwrap();
             let want_t = 0.5 * xd.dot(&(&m * &xd));
-            assert!((t - want_t).abs() < 1e-10 * (1.0 + want_t), "{} {model:?}: T {t} vs {want_t}", robot.robot().name());
+            assert!(
+                (t - want_t).abs() < 1e-10 * (1.0 + want_t),
+                "{} {model:?}: T {t} vs {want_t}",
+                robot.robot().name()
+            );
         }
     }
 }
@@ -165,7 +173,8 @@ fn planar(n: usize) -> ElasticRobot {
     for i in 0..n {
         b.link(LinkSpec::new(format!("l{i}"), random_inertia(&mut rng)));
         let parent = if i == 0 { "base".to_string() } else { format!("l{}", i - 1) };
-        let mut j = JointSpec::new(format!("j{i}"), JointSpecKind::Moving(JointKind::Revolute), parent, format!("l{i}"));
+        let mut j =
+            JointSpec::new(format!("j{i}"), JointSpecKind::Moving(JointKind::Revolute), parent, format!("l{i}"));
         j.origin = Transform::from_translation(Vec3::new(if i == 0 { 0.0 } else { 0.4 }, 0.0, 0.0));
         b.joint(j);
         let mut p = ElasticJoint::new(1000.0);
@@ -213,7 +222,10 @@ fn explicit_default_placement_is_the_default_through_a_fixed_joint() {
     let mut j0 = JointSpec::new("j0", JointSpecKind::Moving(JointKind::Revolute), "base", "l0");
     j0.axis = Vec3::new(0.0, 1.0, 0.0);
     let mut fixed = JointSpec::new("f", JointSpecKind::Fixed, "l0", "mid");
-    fixed.origin = Transform::new(resgen_runtime::spatial::rot_axis(&Vec3::new(1.0, 2.0, 3.0).normalize(), 0.7), Vec3::new(0.1, 0.2, 0.3));
+    fixed.origin = Transform::new(
+        resgen_runtime::spatial::rot_axis(&Vec3::new(1.0, 2.0, 3.0).normalize(), 0.7),
+        Vec3::new(0.1, 0.2, 0.3),
+    );
     let mut j1 = JointSpec::new("j1", JointSpecKind::Moving(JointKind::Prismatic), "mid", "l1");
     j1.origin = Transform::new(resgen_runtime::spatial::rot_axis(&Vec3::x(), 0.4), Vec3::new(0.0, 0.5, 0.0));
     j1.axis = Vec3::new(1.0, 1.0, 0.0).normalize();

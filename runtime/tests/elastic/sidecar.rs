@@ -56,7 +56,10 @@ fn errors_name_the_file_table_and_field() {
         (every_joint("") + "[joint.elbow]\nstiffness = 1\n", "[joint.elbow]"),
         ("gravity = 1\n".to_string() + &every_joint(""), "unknown key \"gravity\""),
         ("[joint.shoulder_pan_joint]\nstiffness = 10\n".to_string(), "5 moving joint(s) have no elastic parameters"),
-        (every_joint("").replace("[joint.wrist_3_joint]\nstiffness = 1000", "[joint.wrist_3_joint]\ndamping = 1"), "[joint.wrist_3_joint]: stiffness"),
+        (
+            every_joint("").replace("[joint.wrist_3_joint]\nstiffness = 1000", "[joint.wrist_3_joint]\ndamping = 1"),
+            "[joint.wrist_3_joint]: stiffness",
+        ),
         ("[joint.shoulder_pan_joint\n".to_string(), "e.toml"),
     ];
     for (text, want) in cases {
