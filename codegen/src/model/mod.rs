@@ -22,6 +22,7 @@
 //! The symbolic vectors, rotations and spatial operations the steps are written in are in [`sym`].
 
 mod christoffel;
+pub mod elastic;
 mod energy;
 mod kinematics;
 mod lagrange;
