@@ -70,6 +70,13 @@ impl ElasticData {
     }
 }
 
+impl ElasticData {
+    /// The buffers of the link robot with the rotors fixed to their parents.
+    pub(crate) fn fixed_data(&mut self) -> &mut Data {
+        &mut self.fixed
+    }
+}
+
 /// Fills `d.x = (q, 0)`, `d.v = (q̇, n θ̇)` and `d.a = (q̈, n θ̈)` (empty slices leave a part as is).
 fn big_state(d: &mut ElasticData, q: &[Real], qd: &[Real], thetad: &[Real], qdd: &[Real], thetadd: &[Real]) {
     let n = q.len();

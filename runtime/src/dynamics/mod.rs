@@ -37,6 +37,7 @@
 //! ```
 
 mod check;
+pub mod elastic;
 mod error;
 mod runtime;
 

@@ -19,6 +19,7 @@
 //! `io::calibration` (feature `io`). [`momentum::MomentumObserver`] shows one observer step.
 
 pub mod contact;
+pub mod elastic;
 pub mod energy;
 pub mod isolation;
 pub mod momentum;

@@ -15,7 +15,7 @@ use resgen_runtime::spatial::{Transform, Vec3};
 use super::elastic_robot;
 
 /// Random parameters for every joint of `robot`; every third rotor placed off its joint.
-fn random_elastic(robot: Robot, rng: &mut SplitMix64) -> ElasticRobot {
+pub fn random_elastic(robot: Robot, rng: &mut SplitMix64) -> ElasticRobot {
     let params: Vec<(String, ElasticJoint)> = robot
         .joints()
         .iter()
