@@ -251,6 +251,27 @@ pub enum Error {
         #[source]
         source: serde_json::Error,
     },
+    /// Both the robot file (a DH table's `stiffness` fields) and `--elastic` give elastic-joint
+    /// parameters.
+    #[error(
+        "{robot} gives elastic-joint parameters (stiffness in its rows) and so does --elastic {sidecar}; \
+         give them once (drop --elastic, or the rows' elastic fields)"
+    )]
+    ElasticTwice {
+        /// The robot file.
+        robot: PathBuf,
+        /// The sidecar file.
+        sidecar: PathBuf,
+    },
+    /// `--elastic-model` for a robot without elastic joints.
+    #[error(
+        "--elastic-model needs elastic joints, and {robot} has none: give --elastic FILE.toml (or a stiffness in \
+         every row of a DH table)"
+    )]
+    ElasticModelOfRigid {
+        /// The robot file.
+        robot: PathBuf,
+    },
     /// `resgen eval --elastic --backend generated`: the generated crates hold the rigid model only.
     #[error("--backend generated evaluates the rigid model only; evaluate an elastic robot with --backend runtime")]
     ElasticBackend,

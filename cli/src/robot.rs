@@ -1,7 +1,7 @@
 //! The robot of every subcommand: [`RobotArgs`] (the robot file with its `--lock`s and `--param`s)
 //! and loading it, with the model's warnings printed to stderr once.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 use resgen_runtime::Robot;
@@ -91,13 +91,14 @@ impl RobotArgs {
 pub struct ElasticArgs {
     /// Elastic-joint sidecar file: one [joint.NAME] table per moving joint with its stiffness,
     /// damping, gear ratio and rotor (docs/formats/elastic.md). The joints become elastic, each
-    /// driven through its spring by a rotor on the parent link.
+    /// driven through its spring by a rotor on the parent link. (A DH table gives these fields in
+    /// its rows instead.)
     #[arg(long, value_name = "FILE.toml")]
     pub elastic: Option<PathBuf>,
-    /// The elastic-joint model: `complete` (Tomei: the rotors' coupling with the links, N(q)) or
-    /// `spong` (N = 0).
-    #[arg(long, value_enum, value_name = "MODEL", default_value_t = ElasticModelArg::Complete, requires = "elastic")]
-    pub elastic_model: ElasticModelArg,
+    /// The elastic-joint model: `complete` (Tomei: the rotors' coupling with the links, N(q); the
+    /// default) or `spong` (N = 0).
+    #[arg(long, value_enum, value_name = "MODEL")]
+    pub elastic_model: Option<ElasticModelArg>,
 }
 
 /// The values of `--elastic-model`.
@@ -110,26 +111,41 @@ pub enum ElasticModelArg {
 }
 
 impl ElasticArgs {
-    /// The model chosen.
+    /// The model chosen (complete by default).
     pub fn model(&self) -> ElasticModel {
         match self.elastic_model {
-            ElasticModelArg::Complete => ElasticModel::Complete,
-            ElasticModelArg::Spong => ElasticModel::Spong,
+            Some(ElasticModelArg::Complete) | None => ElasticModel::Complete,
+            Some(ElasticModelArg::Spong) => ElasticModel::Spong,
         }
     }
 
-    /// The elastic robot on `robot` when `--elastic` is given (its warnings printed to stderr).
+    /// The elastic robot on `robot`: from `--elastic` when given, else from the elastic fields of
+    /// the robot file (a DH table's `stiffness`), else `None`. Its warnings go to stderr.
     ///
     /// # Errors
     /// When the sidecar file cannot be read or does not fit the robot (the message names the file,
-    /// the table and the field).
-    pub fn load(&self, robot: &Robot) -> Result<Option<ElasticRobot>, Error> {
-        let Some(path) = &self.elastic else { return Ok(None) };
-        let elastic = resgen_runtime::parse::elastic::load(path, robot.clone())?;
-        for w in elastic.warnings() {
-            eprintln!("warning: {w}");
+    /// the table and the field), when both the sidecar and the robot file give elastic parameters,
+    /// and when `--elastic-model` is given for a rigid robot.
+    pub fn load(&self, robot: &Robot, robot_file: &Path) -> Result<Option<ElasticRobot>, Error> {
+        let elastic = match &self.elastic {
+            Some(path) if !robot.elastic_params().is_empty() => {
+                return Err(Error::ElasticTwice { robot: robot_file.to_path_buf(), sidecar: path.clone() });
+            }
+            Some(path) => Some(resgen_runtime::parse::elastic::load(path, robot.clone())?),
+            None => ElasticRobot::from_robot(robot)?,
+        };
+        match &elastic {
+            Some(e) => {
+                for w in e.warnings() {
+                    eprintln!("warning: {w}");
+                }
+            }
+            None if self.elastic_model.is_some() => {
+                return Err(Error::ElasticModelOfRigid { robot: robot_file.to_path_buf() });
+            }
+            None => {}
         }
-        Ok(Some(elastic))
+        Ok(elastic)
     }
 }
 

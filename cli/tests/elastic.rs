@@ -98,7 +98,8 @@ fn bad_elastic_input_is_a_clear_error() {
     assert_eq!(out.status.code(), Some(1));
     let e = stderr(&out);
     assert!(e.contains("bad.elastic.toml") && e.contains("[joint.shoulder_pan_joint]: stifness"), "{e}");
-    // --elastic-model without --elastic is a usage error.
+    // --elastic-model for a rigid robot is an error.
     let out = resgen(&["eval", &urdf, "--elastic-model", "spong", "--samples", &rigid.display().to_string()]);
-    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("--elastic-model needs elastic joints"), "{}", stderr(&out));
 }

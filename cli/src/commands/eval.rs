@@ -54,7 +54,7 @@ pub enum Backend {
 /// As [`read_samples`], [`runtime_json`] and the on-demand build ([`crate::ondemand::build`]).
 pub fn run(args: &EvalArgs) -> Result<(), Error> {
     let robot = args.robot.load()?;
-    let json = match (args.elastic.load(&robot)?, args.backend) {
+    let json = match (args.elastic.load(&robot, &args.robot.robot)?, args.backend) {
         (Some(elastic), Backend::Runtime) => elastic_json(&elastic, args, &args.samples)?,
         (Some(_), Backend::Generated) => return Err(Error::ElasticBackend),
         (None, Backend::Runtime) => runtime_json(&robot, &args.samples)?,

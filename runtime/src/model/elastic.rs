@@ -101,7 +101,7 @@ impl ElasticJoint {
     }
 
     /// Checks the numbers; `element` names the joint's table in messages.
-    fn check(&self, file: &str, element: &str) -> Result<(), ModelError> {
+    pub(crate) fn check(&self, file: &str, element: &str) -> Result<(), ModelError> {
         let fields = [
             ("stiffness", self.stiffness, "> 0", self.stiffness > 0.0),
             ("damping", self.damping, "≥ 0", self.damping >= 0.0),
@@ -229,6 +229,19 @@ impl ElasticRobot {
         let with_rotors = rotors_as_bodies(&robot, &joints, &rotors);
         let rotors_fixed = rotors_attached(&robot, &rotors);
         Ok(ElasticRobot { robot, joints, rotors, with_rotors, rotors_fixed, warnings })
+    }
+
+    /// The elastic robot of the parameters `robot`'s file gives ([`Robot::elastic_params`]), if
+    /// it gives any.
+    ///
+    /// # Errors
+    /// As [`ElasticRobot::new`], naming the robot file.
+    pub fn from_robot(robot: &Robot) -> Result<Option<ElasticRobot>, ModelError> {
+        if robot.elastic_params().is_empty() {
+            return Ok(None);
+        }
+        let params = robot.elastic_params().to_vec();
+        ElasticRobot::new(robot.clone(), &params, robot.source()).map(Some)
     }
 
     /// The rigid link robot (without rotors).

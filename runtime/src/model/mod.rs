@@ -203,6 +203,7 @@ pub struct Robot {
     pub(crate) frames: Vec<Frame>,
     pub(crate) children: Vec<Vec<usize>>,
     pub(crate) warnings: Vec<Warning>,
+    pub(crate) elastic: Vec<(String, elastic::ElasticJoint)>,
     pub(crate) description: RobotBuilder,
 }
 
@@ -289,6 +290,11 @@ impl Robot {
     /// link has that name, `Some(None)` for links fixed to the root.
     pub fn body_of_link(&self, name: &str) -> Option<Option<usize>> {
         self.frames.iter().find(|f| f.name == name).map(|f| f.body)
+    }
+    /// Elastic-joint parameters by joint name given by the robot file itself (a DH table's
+    /// `stiffness` fields), empty when it gives none; [`elastic::ElasticRobot::from_robot`] uses them.
+    pub fn elastic_params(&self) -> &[(String, elastic::ElasticJoint)] {
+        &self.elastic
     }
     /// The description this robot was built from (used to lock joints).
     pub fn description(&self) -> &RobotBuilder {

@@ -16,6 +16,7 @@
 use serde::Deserialize;
 
 use crate::error::Warning;
+use crate::model::elastic::{ElasticJoint, RotorPlacement};
 use crate::model::{ChildOrder, Drive, JointKind, JointSpec, JointSpecKind, Limits, LinkSpec, RobotBuilder};
 use crate::parse::common::{default_name, homogeneous};
 use crate::spatial::{Inertia, Mat3, Real, Transform, Vec3, rot_x, rot_z};
@@ -70,6 +71,15 @@ struct Row {
     coulomb_friction: Option<Real>,
     limits: Option<[Real; 2]>,
     actuated: Option<bool>,
+    stiffness: Option<Real>,
+    damping: Option<Real>,
+    rotor_transverse_inertia: Option<Real>,
+    rotor_mass: Option<Real>,
+    motor_viscous_friction: Option<Real>,
+    motor_coulomb_friction: Option<Real>,
+    rotor_xyz: Option<[Real; 3]>,
+    rotor_rpy: Option<[Real; 3]>,
+    rotor_axis: Option<[Real; 3]>,
 }
 
 impl Row {
@@ -114,6 +124,76 @@ impl Row {
     }
 }
 
+impl Row {
+    /// The names of the elastic-joint fields the row gives (they need `stiffness`).
+    fn elastic_fields(&self) -> Vec<&'static str> {
+        let opt = [
+            ("damping", self.damping.is_some()),
+            ("rotor_transverse_inertia", self.rotor_transverse_inertia.is_some()),
+            ("rotor_mass", self.rotor_mass.is_some()),
+            ("motor_viscous_friction", self.motor_viscous_friction.is_some()),
+            ("motor_coulomb_friction", self.motor_coulomb_friction.is_some()),
+            ("rotor_xyz", self.rotor_xyz.is_some()),
+            ("rotor_rpy", self.rotor_rpy.is_some()),
+            ("rotor_axis", self.rotor_axis.is_some()),
+        ];
+        opt.iter().filter(|(_, given)| *given).map(|(name, _)| *name).collect()
+    }
+
+    /// The elastic joint of the row (when it gives `stiffness`): `rotor_inertia` is the rotor's
+    /// spin inertia (rotor side) and `gear_ratio` its ratio, as in the sidecar file; a placement
+    /// is in the previous link's frame, the axis defaulting to the joint's (`z` of the joint frame).
+    fn elastic(&self, pre: &Transform) -> Option<ElasticJoint> {
+        let mut p = ElasticJoint::new(self.stiffness?);
+        p.damping = self.damping.unwrap_or(0.0);
+        p.gear_ratio = self.gear_ratio.unwrap_or(1.0);
+        p.rotor_inertia = self.rotor_inertia.unwrap_or(0.0);
+        p.rotor_transverse_inertia = self.rotor_transverse_inertia.unwrap_or(0.0);
+        p.rotor_mass = self.rotor_mass.unwrap_or(0.0);
+        p.motor_viscous_friction = self.motor_viscous_friction.unwrap_or(0.0);
+        p.motor_coulomb_friction = self.motor_coulomb_friction.unwrap_or(0.0);
+        if self.rotor_xyz.is_some() || self.rotor_rpy.is_some() || self.rotor_axis.is_some() {
+            let link_x_rotor = Transform::from_xyz_rpy(
+                &Vec3::from(self.rotor_xyz.unwrap_or_default()),
+                &Vec3::from(self.rotor_rpy.unwrap_or_default()),
+            );
+            let axis = match self.rotor_axis {
+                Some(a) => Vec3::from(a),
+                None => link_x_rotor.rot.transpose() * (pre.rot * Vec3::z()),
+            };
+            p.rotor = Some(RotorPlacement { link_x_rotor, axis });
+        }
+        Some(p)
+    }
+}
+
+/// Reads the rows' elastic-joint fields into `b.elastic`: every row gives `stiffness` or none does.
+fn elastic_rows(b: &mut RobotBuilder, table: &Table, pre: &[Transform], file: &str) -> Result<(), ModelError> {
+    let elastic = table.link.iter().filter(|r| r.stiffness.is_some()).count();
+    for (i, row) in table.link.iter().enumerate() {
+        let element = format!("[[link]] {}", i + 1);
+        let extra = row.elastic_fields();
+        if row.stiffness.is_none() && (elastic > 0 || !extra.is_empty()) {
+            let why = if elastic > 0 {
+                format!("{elastic} other row(s) give a stiffness (elastic joints), this one does not")
+            } else {
+                format!("{} describe(s) an elastic joint, which needs a stiffness", extra.join(", "))
+            };
+            return Err(ModelError::invalid(
+                file,
+                element,
+                why,
+                "give every row a stiffness (N·m/rad or N/m), or none",
+            ));
+        }
+        if let Some(p) = row.elastic(&pre[i]) {
+            p.check(file, &element)?;
+            b.elastic.push((format!("q{}", i + 1), p));
+        }
+    }
+    Ok(())
+}
+
 /// Name of the root link of a DH robot.
 pub const BASE_LINK: &str = "base";
 
@@ -149,6 +229,7 @@ pub fn description_from_str(text: &str, file: &str) -> Result<RobotBuilder, Mode
     let mut parent = BASE_LINK.to_string();
     // Constant transform from the previous body frame to the previous DH frame (standard DH).
     let mut post_prev = Transform::identity();
+    let mut origins = Vec::with_capacity(table.link.len());
     for (i, row) in table.link.iter().enumerate() {
         let element = format!("[[link]] {}", i + 1);
         let name = row.name.clone().unwrap_or_else(|| format!("link{}", i + 1));
@@ -181,6 +262,7 @@ pub fn description_from_str(text: &str, file: &str) -> Result<RobotBuilder, Mode
         let mut j =
             JointSpec::new(format!("q{}", i + 1), JointSpecKind::Moving(kind), parent.clone(), moving_child.clone());
         j.origin = post_prev.compose(&pre);
+        origins.push(j.origin);
         j.limits = limits;
         j.drive = row.drive();
         b.joint(j);
@@ -199,6 +281,7 @@ pub fn description_from_str(text: &str, file: &str) -> Result<RobotBuilder, Mode
         post_prev = Transform::identity();
         parent = name;
     }
+    elastic_rows(&mut b, &table, &origins, file)?;
     if let Some(m) = &table.tool {
         let mut t = JointSpec::new("tool__fixed", JointSpecKind::Fixed, parent, "tool");
         t.origin = homogeneous(file, "tool", m)?;

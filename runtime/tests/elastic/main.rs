@@ -1,6 +1,7 @@
 //! Elastic-joint robots: the numeric complete and Spong models against Pinocchio's values (rotors as
 //! extra bodies), their structural properties (seed 000), and the sidecar file's errors.
 
+mod dh;
 mod observers;
 mod properties;
 mod reference;

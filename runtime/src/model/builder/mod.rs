@@ -9,6 +9,7 @@ mod tree;
 mod validate;
 
 use crate::error::{ModelError, Warning};
+use crate::model::elastic::ElasticJoint;
 use crate::model::{Collision, Drive, Joint, JointKind, Limits, Robot};
 use crate::spatial::{Inertia, Real, Transform, Vec3};
 use tree::{Bodies, Lumped};
@@ -116,6 +117,9 @@ pub struct RobotBuilder {
     pub warnings: Vec<Warning>,
     /// Locked joints, in the order they were locked.
     pub locked: Vec<(String, Real)>,
+    /// Elastic-joint parameters by joint name, when the description gives them (DH tables); see
+    /// [`crate::model::elastic`]. Carried into the robot, not used by the rigid model.
+    pub elastic: Vec<(String, ElasticJoint)>,
 }
 
 impl RobotBuilder {
@@ -131,6 +135,7 @@ impl RobotBuilder {
             order: ChildOrder::DepthFirstByName,
             warnings: Vec::new(),
             locked: Vec::new(),
+            elastic: Vec::new(),
         }
     }
 
@@ -239,6 +244,7 @@ impl RobotBuilder {
             frames,
             children,
             warnings,
+            elastic: self.elastic.clone(),
             description: self.clone(),
         })
     }
