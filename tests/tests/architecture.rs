@@ -110,12 +110,12 @@ fn the_model_knows_no_file_format() {
 fn observers_take_dynamics_never_files() {
     forbid(
         "observers and the simulator take dynamics and samples, never files",
-        &["runtime/src/observers", "runtime/src/sim.rs"],
+        &["runtime/src/observers", "runtime/src/sim"],
         &["std::fs", "std::path", "Path", "serde", "crate::io", "crate::parse", "File::"],
     );
 }
 
 #[test]
 fn io_and_sim_form_no_cycle() {
-    forbid("sim never imports io", &["runtime/src/sim.rs"], &["crate::io", "io::log", "io::scenario"]);
+    forbid("sim never imports io", &["runtime/src/sim"], &["crate::io", "io::log", "io::scenario"]);
 }

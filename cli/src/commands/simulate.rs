@@ -67,12 +67,12 @@ pub fn simulate_files(
     with_velocity: bool,
 ) -> Result<(String, String), Error> {
     let sf = scenario::read(scenario_path, robot)?;
+    let failed = |source| Error::Simulate { scenario: scenario_path.to_path_buf(), source };
     let controller_model = match sf.model_error {
-        Some(m) => with_model_error(description, m.min, m.max, m.seed)?,
+        Some(m) => with_model_error(description, m.min, m.max, m.seed).map_err(failed)?,
         None => robot.clone(),
     };
-    let samples = simulate(robot, &controller_model, &sf.scenario)
-        .map_err(|source| Error::Simulate { scenario: scenario_path.to_path_buf(), source })?;
+    let samples = simulate(robot, &controller_model, &sf.scenario).map_err(failed)?;
     let log = Log::from_samples(&samples, with_velocity);
     Ok((log.to_csv(), truth_csv(&samples, &sf.scenario)))
 }

@@ -33,13 +33,25 @@
 //! max = 0.15
 //! seed = 3
 //! ```
+//!
+//! Every value is checked when the file is read, and an error names the file and the key
+//! (`[[contact]] 2: end` is the second `[[contact]]`): numbers must be finite; noise, gains and
+//! `rise` ≥ 0; `encoder_step` > 0 when given; `effectiveness` in `[0, 1]`; `model_error` bounds
+//! `0 ≤ min ≤ max < 1`; `q0` and `qd0` within ±10⁶; a contact's `end` after its `start` and
+//! after 0, and contacts and faults starting no later than the last sample (else they would never
+//! act). One run is limited (`crate::sim`'s limits): `control_dt` in `[1e-6, 1e6]` s (time stamps
+//! are rounded to the nanosecond), `duration` in `[0, 1e6]` s, at most
+//! [`max_samples`](crate::sim::max_samples) samples (`duration / control_dt + 1`: the run is held
+//! in memory, about [`bytes_per_sample`](crate::sim::bytes_per_sample) bytes each, 2 GiB in all:
+//! 1.3 million samples, 22 minutes at 1 kHz, for a 7-joint robot) and
+//! [`MAX_STEPS`](crate::sim::MAX_STEPS) integration steps (samples × substeps); split longer runs.
 
 use std::path::Path;
 
 use serde::Deserialize;
 
 use crate::Robot;
-use crate::sim::{Contact, Controller, Fault, FaultKind, Reference, Scenario, Sensors};
+use crate::sim::{Contact, Controller, Fault, FaultKind, InvalidValue, Problem, Reference, Scenario, Sensors};
 use crate::spatial::{Real, Vec3};
 
 /// A number or one value per joint.
@@ -140,8 +152,7 @@ struct SensorsFile {
     qd_noise: Real,
     #[serde(default)]
     tau_noise: Real,
-    #[serde(default)]
-    encoder_step: Real,
+    encoder_step: Option<Real>,
     seed: Option<u64>,
 }
 
@@ -279,6 +290,18 @@ pub enum ScenarioFileError {
         /// The file.
         file: String,
     },
+    /// A value the simulator does not accept: NaN or infinite, negative where it cannot be, out of
+    /// its range, an element that would never act, or a run beyond the limits of one run.
+    ///
+    /// `source` names the key and says what to change.
+    #[error("{file}: {source}")]
+    Invalid {
+        /// The file.
+        file: String,
+        /// The key, its value and what is wrong.
+        #[source]
+        source: InvalidValue,
+    },
 }
 
 /// The robot-dependent context of a scenario being read: the file name for errors and the robot.
@@ -290,6 +313,10 @@ struct Context<'a> {
 impl Context<'_> {
     fn n(&self) -> usize {
         self.robot.dof()
+    }
+
+    fn invalid(&self, source: InvalidValue) -> ScenarioFileError {
+        ScenarioFileError::Invalid { file: self.file.into(), source }
     }
 
     /// Checks that `v` has one value per joint.
@@ -360,13 +387,20 @@ impl Context<'_> {
         }
     }
 
-    fn contact(&self, c: &ContactFile) -> Result<Contact, ScenarioFileError> {
+    /// The `k`-th (0-based) contact.
+    fn contact(&self, k: usize, c: &ContactFile) -> Result<Contact, ScenarioFileError> {
         let body = self.index_or_name(c.link, &c.link_name, "contact.link", |name| {
             self.robot
                 .body_of_link(name)
                 .flatten()
                 .ok_or_else(|| ScenarioFileError::UnknownLink { file: self.file.into(), name: name.into() })
         })?;
+        // Checked as written, before it is moved into the body's frame.
+        if let Some(&value) = c.point.iter().find(|v| !v.is_finite()) {
+            let source =
+                InvalidValue { key: format!("[[contact]] {}: point", k + 1), value, problem: Problem::NotFinite };
+            return Err(self.invalid(source));
+        }
         // A point on a link merged into its body by fixed joints is given in that link's frame.
         let point = match &c.link_name {
             Some(name) => match self.robot.frames().iter().find(|fr| &fr.name == name) {
@@ -415,7 +449,8 @@ fn mid_range(robot: &Robot) -> Vec<Real> {
 ///
 /// # Errors
 /// Syntax errors (with position), unknown keys, vectors whose length is not the robot's DoF,
-/// links or joints that do not exist, a fault with no or several kinds.
+/// links or joints that do not exist, a fault with no or several kinds, a value the simulator does
+/// not accept or a run beyond its limits ([`ScenarioFileError::Invalid`], naming the key).
 pub fn parse(text: &str, file: &str, json: bool, robot: &Robot) -> Result<ScenarioFile, ScenarioFileError> {
     let f: File = if json {
         serde_json::from_str(text).map_err(|source| ScenarioFileError::Json { file: file.into(), source })?
@@ -430,14 +465,19 @@ pub fn parse(text: &str, file: &str, json: bool, robot: &Robot) -> Result<Scenar
     cx.len(&qd0, "qd0")?;
     let reference = cx.reference(&f.reference, &q0)?;
     let controller = cx.controller(&f.controller)?;
-    let contacts = f.contact.iter().map(|c| cx.contact(c)).collect::<Result<Vec<_>, _>>()?;
+    let contacts = f.contact.iter().enumerate().map(|(k, c)| cx.contact(k, c)).collect::<Result<Vec<_>, _>>()?;
     let faults = f.fault.iter().map(|x| cx.fault(x)).collect::<Result<Vec<_>, _>>()?;
     let s = &f.sensors;
+    if let Some(value) = s.encoder_step.filter(|&v| v == 0.0) {
+        let hint = "give the quantization step, or leave encoder_step out for none";
+        let source = InvalidValue { key: "sensors.encoder_step".into(), value, problem: Problem::NotPositive { hint } };
+        return Err(cx.invalid(source));
+    }
     let sensors = Sensors {
         q_noise: s.q_noise,
         qd_noise: s.qd_noise,
         tau_noise: s.tau_noise,
-        encoder_step: s.encoder_step,
+        encoder_step: s.encoder_step.unwrap_or(0.0),
         seed: s.seed.unwrap_or(1),
     };
     let scenario = Scenario {
@@ -453,6 +493,10 @@ pub fn parse(text: &str, file: &str, json: bool, robot: &Robot) -> Result<Scenar
         sensors,
         friction: f.friction,
     };
+    crate::sim::check_values(robot, &scenario).map_err(|source| cx.invalid(source))?;
+    if let Some(m) = &f.model_error {
+        crate::sim::check_model_error(m.min, m.max).map_err(|source| cx.invalid(source))?;
+    }
     Ok(ScenarioFile { scenario, model_error: f.model_error })
 }
 
