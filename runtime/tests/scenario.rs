@@ -110,7 +110,7 @@ fn durations_and_periods_are_checked_before_the_run() {
     let max = max_samples(7);
     for (text, want) in [
         // Capacity overflow, a 152 TB allocation, a loop that never ends, NaN time stamps.
-        ("duration = 1e15\n", format!("s.toml: duration = 1e15 with control_dt = 0.001 makes 1.000e18 samples")),
+        ("duration = 1e15\n", "s.toml: duration = 1e15 with control_dt = 0.001 makes 1.000e18 samples".to_string()),
         ("duration = 1.0\ncontrol_dt = 1e-12\n", "s.toml: control_dt = 1e-12 is outside [1e-6, 1e6] s".into()),
         ("duration = inf\n", "s.toml: duration = inf is not a finite number".into()),
         ("duration = 1.0\ncontrol_dt = inf\n", "s.toml: control_dt = inf is not a finite number".into()),
