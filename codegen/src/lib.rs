@@ -4,7 +4,7 @@
 //! A [`Robot`](resgen_runtime::Robot) model goes through four layers, each a module:
 //!
 //! * [`model`] — closed-form derivations of M, S, g, Jacobians, energies from a robot model
-//!   (Lagrangian, never the runtime's numeric algorithms: DESIGN principle 1);
+//!   (Lagrangian, never the runtime's numeric algorithms: ARCHITECTURE.md principle 1);
 //! * [`ir`] — the hash-consed expression graph the derivations are built on (it knows no robots);
 //! * [`passes`] — differentiation, scheduling, operation counts;
 //! * [`emit`] — Rust source through quote → syn → prettyplease: function bodies, identifier

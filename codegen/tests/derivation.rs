@@ -100,7 +100,7 @@ fn symbolic_quantities_match_the_runtime() {
     }
 }
 
-/// DESIGN principle 1: the symbolic derivation reads only the runtime's model types (the robot,
+/// ARCHITECTURE.md principle 1: the symbolic derivation reads only the runtime's model types (the robot,
 /// its joints, spatial constants), never its numeric algorithms, so that agreement with them in
 /// the test above is evidence, not a tautology.
 #[test]

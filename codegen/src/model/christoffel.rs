@@ -1,6 +1,6 @@
 //! The Coriolis matrix in Christoffel form, `S_ij = Σ_k c_ijk q̇_k` with `c_ijk = ½ (∂M_ij/∂q_k +
 //! ∂M_ik/∂q_j − ∂M_jk/∂q_i)` (Siciliano et al. 2009, eq. 7.45), so that `Ṁ = S + Sᵀ` holds exactly
-//! (DESIGN principle 2).
+//! (ARCHITECTURE.md principle 2).
 
 use crate::ir::{ExprId, Graph, VarId};
 use crate::passes::diff::Derivative;

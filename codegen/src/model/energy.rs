@@ -1,6 +1,6 @@
 //! The energies of the Lagrangian and their gradients: `T` from symbolic body velocities, `U` from
 //! the centres of mass, and by reverse-mode differentiation `p = ∂T/∂q̇`, `Sᵀq̇ = ∂T/∂q`,
-//! `g = ∂U/∂q`, `β = g − Sᵀq̇` (DESIGN principle 2: the fused residual kernel).
+//! `g = ∂U/∂q`, `β = g − Sᵀq̇` (ARCHITECTURE.md principle 2: the fused residual kernel).
 
 use resgen_runtime::Robot;
 
@@ -77,7 +77,7 @@ pub(super) struct Gradients {
 }
 
 /// `p = ∂T/∂q̇` and `Sᵀq̇ = ∂T/∂q` in one reverse sweep over `T`, `g = ∂U/∂q` in another, and
-/// `β = g − Sᵀq̇` (DESIGN principle 2; Griewank & Walther 2008, §3.2 for the reverse mode).
+/// `β = g − Sᵀq̇` (ARCHITECTURE.md principle 2; Griewank & Walther 2008, §3.2 for the reverse mode).
 pub(super) fn gradients(g: &mut Graph, t: ExprId, u: ExprId, q: &[VarId], qd: &[VarId]) -> Gradients {
     let n = q.len();
     let dt = gradient(g, t, &[qd.to_vec(), q.to_vec()].concat());

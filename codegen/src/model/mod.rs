@@ -1,6 +1,6 @@
 //! Closed-form derivations of a robot's dynamics on the expression graph.
 //!
-//! These are deliberately *not* the runtime's recursive algorithms (DESIGN principle 1): nothing
+//! These are deliberately *not* the runtime's recursive algorithms (ARCHITECTURE.md principle 1): nothing
 //! here calls `resgen_runtime`'s numeric algorithms, only its model types are read. They follow the
 //! Lagrangian route of Siciliano, Sciavicco, Villani, Oriolo, *Robotics: Modelling, Planning and
 //! Control* (2009), ch. 7. [`derive()`] runs the steps in this order on one graph, each in its own
@@ -12,7 +12,7 @@
 //!    `^iX_j S_j`) and constant body inertias `I_i` (eq. 7.32 in spatial form);
 //! 3. `energy.rs` — `T = ½ Σ_i v_iᵀ I_i v_i` from symbolic body velocities `v_i = ^iX_p v_p + S_i q̇_i`,
 //!    `U = −Σ_i m_i gᵀ p_{c,i}` (eq. 7.26), and by reverse-mode differentiation `p = ∂T/∂q̇ = M q̇`,
-//!    `Sᵀq̇ = ∂T/∂q`, `g = ∂U/∂q`, `β = g − Sᵀq̇` (DESIGN principle 2: the fused residual kernel);
+//!    `Sᵀq̇ = ∂T/∂q`, `g = ∂U/∂q`, `β = g − Sᵀq̇` (ARCHITECTURE.md principle 2: the fused residual kernel);
 //! 4. `lagrange.rs` — Lagrange's equations `τ = d/dt(∂T/∂q̇) − ∂T/∂q + ∂U/∂q = M q̈ + Ṁ q̇ − Sᵀq̇ + g`,
 //!    with `M q̈` and `Ṁ q̇` as tangent derivatives of `p` (so `S q̇ = Ṁ q̇ − Sᵀ q̇`);
 //! 5. `christoffel.rs` — `S_ij = Σ_k c_ijk q̇_k` with the Christoffel symbols `c_ijk = ½ (∂M_ij/∂q_k +

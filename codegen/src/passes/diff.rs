@@ -6,7 +6,7 @@
 //! * [`gradient`] — reverse mode: `∂y/∂v` for a scalar `y` and many variables at once, by
 //!   propagating adjoints from `y` down the DAG in decreasing id order (Griewank & Walther §3.2).
 //!   The adjoint expressions are new nodes in the same graph, so the gradient costs a small
-//!   multiple of `y` itself: the route to the fused residual kernel (DESIGN principle 2:
+//!   multiple of `y` itself: the route to the fused residual kernel (ARCHITECTURE.md principle 2:
 //!   `p = ∂T/∂q̇`, `β = ∂(U − T)/∂q`).
 //!
 //! Rules: `d(a+b) = da + db`, `d(ab) = a db + b da`, `d(−a) = −da`, `d sin v = cos v dv`,

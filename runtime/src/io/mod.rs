@@ -1,4 +1,4 @@
-//! Files of the runtime: joint logs (CSV, the format of `DESIGN.md`), simulation scenarios
+//! Files of the runtime: joint logs (CSV, the format of README.md, "Collision detection on logged data"), simulation scenarios
 //! (TOML, JSON) and calibrated velocity thresholds (JSON, [`calibration`]). The dependency runs
 //! one way: `io` reads into and writes from the simulator's and the observers' types
 //! ([`crate::sim`], [`crate::observers`]), which know nothing of files.

@@ -1,4 +1,4 @@
-//! DH and modified-DH tables in TOML (the format of `DESIGN.md`).
+//! DH and modified-DH tables in TOML (format in README.md, "Supported inputs").
 //!
 //! Standard convention (Denavit & Hartenberg 1955; Spong, Hutchinson, Vidyasagar 2006, §3.2):
 //! `F_i = F_{i−1} · Rz(θ_i) · Tz(d_i) · Tx(a_i) · Rx(α_i)`, joint `i` moves about `z_{i−1}`, link `i`'s
@@ -10,7 +10,7 @@
 //!
 //! Row `i` (1-based) becomes a moving joint `q<i>` and an addressable frame `name` (default
 //! `link<i>`) at DH frame `i`; the base frame is the root link `base`, and an optional `tool`
-//! transform adds a frame `tool` on the last link. Beyond the keys of `DESIGN.md`, a row may say
+//! transform adds a frame `tool` on the last link. Beyond the keys of README.md, a row may say
 //! `actuated = false` for a passive joint.
 
 use serde::Deserialize;

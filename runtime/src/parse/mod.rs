@@ -3,7 +3,7 @@
 //! | extension | format | module | Cargo feature |
 //! |---|---|---|---|
 //! | `.urdf`, `.xml` | URDF (ROS) | `urdf` | `urdf` |
-//! | `.toml` | DH / modified-DH table (format of `DESIGN.md`) | `dh` | `dh` |
+//! | `.toml` | DH / modified-DH table (format in README.md) | `dh` | `dh` |
 //! | `.par` | openSYMORO robot file | `par` | `par` |
 //!
 //! [`load`] and [`load_description`] are always there; a format whose feature is off is reported
