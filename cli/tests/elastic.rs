@@ -103,3 +103,24 @@ fn bad_elastic_input_is_a_clear_error() {
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(stderr(&out).contains("--elastic-model needs elastic joints"), "{}", stderr(&out));
 }
+
+#[test]
+fn info_lists_the_elastic_joints() {
+    let urdf = robot_path("ur5.urdf").display().to_string();
+    let sidecar = robot_path("ur5.elastic.toml").display().to_string();
+    let out = resgen(&["info", &urdf, "--elastic", &sidecar]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let section = text.split("elastic joints (complete model").nth(1).expect("elastic section");
+    let rows: Vec<&str> =
+        section.lines().filter(|l| l.trim_start().starts_with("wrist_") || l.contains("_joint ")).collect();
+    assert_eq!(rows.len(), 6, "{section}");
+    // The elbow: n = 120, I_m = 0.00017298, so n²·I_m = 2.49091.
+    let elbow = rows.iter().find(|l| l.trim_start().starts_with("elbow_joint")).unwrap();
+    assert!(
+        elbow.contains(" 120 ") && elbow.contains("2.49091") && elbow.contains("upper_arm_link (at the joint)"),
+        "{elbow}"
+    );
+    let rigid = resgen(&["info", &urdf]);
+    assert!(!String::from_utf8_lossy(&rigid.stdout).contains("elastic joints"));
+}

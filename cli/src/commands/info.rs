@@ -14,7 +14,8 @@ use resgen_runtime::spatial::{Real, Transform, Vec3};
 
 use crate::error::Error;
 use crate::output::{Align, print_stdout, table};
-use crate::robot::RobotArgs;
+use crate::robot::{ElasticArgs, RobotArgs};
+use resgen_runtime::model::elastic::ElasticRobot;
 
 /// Arguments of `resgen info`.
 #[derive(Debug, Args)]
@@ -25,6 +26,9 @@ pub struct InfoArgs {
     /// Also print the operation counts of the generated functions (derived in memory; nothing is written).
     #[arg(long)]
     pub ops: bool,
+    /// Elastic joints: their drive trains and rotors are listed too.
+    #[command(flatten)]
+    pub elastic: ElasticArgs,
 }
 
 /// `resgen info`: prints the summary of the robot (and the op counts with `--ops`) on stdout.
@@ -34,10 +38,57 @@ pub struct InfoArgs {
 pub fn run(args: &InfoArgs) -> Result<(), Error> {
     let robot = args.robot.load_quiet()?;
     let mut text = render(&robot);
+    if let Some(e) = args.elastic.load(&robot, &args.robot.robot)? {
+        elastic(&mut text, &e, args.elastic.model());
+    }
     if args.ops {
         text.push_str(&crate::ops::section(&robot)?);
     }
     print_stdout(&text)
+}
+
+/// The elastic joints: stiffness, damping, gear ratio, rotor and motor-side inertia, friction, and
+/// where each rotor sits.
+fn elastic(out: &mut String, robot: &ElasticRobot, model: resgen_runtime::model::elastic::ElasticModel) {
+    let _ = writeln!(
+        out,
+        "\nelastic joints ({} model; θ: motor position through the gear; motor-side inertia n²·I_m)",
+        model.name()
+    );
+    let _ = writeln!(
+        out,
+        "  units: K N·m/rad (N/m prismatic), D N·m·s/rad, I kg·m², m_r kg, motor friction F_v,m N·m·s/rad, F_s,m N·m"
+    );
+    let mut rows = vec![
+        ["joint", "K", "D", "n", "I_m", "n²·I_m", "I_t", "m_r", "F_v,m", "F_s,m", "rotor on"]
+            .map(String::from)
+            .to_vec(),
+    ];
+    let r = robot.robot();
+    for (i, (p, rotor)) in robot.joints().iter().zip(robot.rotors()).enumerate() {
+        let parent = rotor.parent.map_or_else(|| r.root_name().to_string(), |b| r.bodies()[b].name.clone());
+        let place = if p.rotor.is_some() { format!("{parent} (placed)") } else { format!("{parent} (at the joint)") };
+        rows.push(vec![
+            r.joints()[i].name.clone(),
+            num(p.stiffness),
+            num(p.damping),
+            num(p.gear_ratio),
+            num(p.rotor_inertia),
+            num(robot.motor_inertia(i)),
+            num(p.rotor_transverse_inertia),
+            num(p.rotor_mass),
+            num(p.motor_viscous_friction),
+            num(p.motor_coulomb_friction),
+            place,
+        ]);
+    }
+    let mut align = vec![Align::Left];
+    align.extend([Align::Right; 9]);
+    align.push(Align::Left);
+    table(out, Some(1), &align, &rows);
+    for w in robot.warnings() {
+        let _ = writeln!(out, "warning: {w}");
+    }
 }
 
 /// Renders the summary of `robot`.
