@@ -12,7 +12,7 @@
 //! `½ (q̇_{k−1} + q̇_k)ᵀ τ_{k−1}` (exact) or `q̇_{k−1}ᵀ τ_{k−1}` (Euler), minus the friction power.
 
 use super::momentum::Discretization;
-use super::{Friction, ObserverError};
+use super::{Friction, ObserverError, check_friction, check_result};
 use crate::dynamics::Dynamics;
 use crate::dynamics::check_finite;
 use crate::dynamics::check_len;
@@ -42,7 +42,8 @@ impl EnergyObserver {
     /// actuation (both of length `n`).
     ///
     /// # Errors
-    /// A non-positive gain or sample time, or different lengths.
+    /// A non-positive gain or sample time, different lengths, or a friction coefficient that is
+    /// negative or not finite.
     pub fn new(
         gain: Real,
         dt: Real,
@@ -51,6 +52,7 @@ impl EnergyObserver {
         actuated: Vec<bool>,
     ) -> Result<Self, ObserverError> {
         check_len("actuated", actuated.len(), friction.len())?;
+        check_friction(&friction)?;
         if !(gain.is_finite() && gain > 0.0) {
             return Err(ObserverError::NonFinite { input: "gain (must be > 0)", index: 0 });
         }
@@ -92,7 +94,8 @@ impl EnergyObserver {
     /// avoid a second evaluation; otherwise it is computed.
     ///
     /// # Errors
-    /// A length mismatch or a non-finite input; the state is then unchanged.
+    /// A length mismatch, a non-finite input (`kinetic_energy` included), or finite inputs so large
+    /// that the energy, the power or the updated residual overflows; the state is then unchanged.
     pub fn step<D: Dynamics + ?Sized>(
         &mut self,
         dynamics: &mut D,
@@ -109,14 +112,17 @@ impl EnergyObserver {
         check_finite("qd", qd)?;
         check_finite("tau_m", tau_m)?;
         let t = match kinetic_energy {
-            Some(t) => t,
+            Some(t) => {
+                check_finite("kinetic_energy", &[t])?;
+                t
+            }
             None => dynamics.kinetic_energy(q, qd)?,
         };
         let e = t + dynamics.potential_energy(q)?;
-        if !e.is_finite() {
-            return Err(ObserverError::NonFinite { input: "model energy", index: 0 });
-        }
+        check_result("model energy (q, qd too large?)", &[e])?;
         let fric: Real = (0..n).map(|i| qd[i] * self.friction[i].torque(qd[i])).sum();
+        check_result("friction power (qd too large)", &[fric])?;
+        let (mut integral, mut sigma) = (0.0, 0.0);
         if self.started {
             let motor: Real = match self.discretization {
                 Discretization::Euler => (0..n).map(|i| self.qd_prev[i] * self.tau_prev[i]).sum(),
@@ -124,20 +130,21 @@ impl EnergyObserver {
             };
             match self.discretization {
                 Discretization::Euler => {
-                    self.integral += self.dt * (motor - self.fric_prev + self.sigma);
-                    self.sigma = self.gain * (e - self.e0 - self.integral);
+                    integral = self.integral + self.dt * (motor - self.fric_prev + self.sigma);
+                    sigma = self.gain * (e - self.e0 - integral);
                 }
                 Discretization::Exact => {
                     let mean = (e - self.e_prev) / self.dt - motor + 0.5 * (fric + self.fric_prev);
-                    self.sigma = self.alpha * self.sigma + (1.0 - self.alpha) * mean;
+                    sigma = self.alpha * self.sigma + (1.0 - self.alpha) * mean;
                 }
             }
+            check_result("energy residual (inputs too large for the sample time)", &[motor, integral, sigma])?;
         } else {
             self.started = true;
             self.e0 = e;
-            self.integral = 0.0;
-            self.sigma = 0.0;
         }
+        self.integral = integral;
+        self.sigma = sigma;
         self.e_prev = e;
         self.fric_prev = fric;
         for i in 0..n {

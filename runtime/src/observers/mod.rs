@@ -14,7 +14,10 @@
 //! * [`particle_filter`] — the contact particle filter on the isolated link's surface (seed 003).
 //!
 //! Every step is allocation-free and `O(1)` in time; a non-finite input is reported as an
-//! [`ObserverError`] and leaves the observer's state as it was; `reset` restarts it. Observers take
+//! [`ObserverError`] and leaves the observer's state as it was; `reset` restarts it. Finite
+//! inputs so large that a model value or the updated state would overflow (e.g. `q̇ = 1e300`,
+//! or a torque jump of `1e305` over a millisecond) are refused the same way, naming the quantity
+//! that overflowed, so an accepted step never leaves NaN or ∞ in an observer's state. Observers take
 //! a dynamics model and samples, never files: calibrated thresholds are read and written by
 //! `io::calibration` (feature `io`). [`momentum::MomentumObserver`] shows one observer step.
 
@@ -47,6 +50,20 @@ pub enum ObserverError {
         /// First offending index.
         index: usize,
     },
+}
+
+/// Checks a friction model per joint ([`Friction::check`]).
+pub(crate) fn check_friction(friction: &[Friction]) -> Result<(), ObserverError> {
+    for (i, f) in friction.iter().enumerate() {
+        f.check("friction (coefficients must be finite and ≥ 0)", i)?;
+    }
+    Ok(())
+}
+
+/// `Ok` when every value is finite, else the error naming `quantity` (an overflow of finite inputs).
+#[inline]
+pub(crate) fn check_result(quantity: &'static str, x: &[Real]) -> Result<(), ObserverError> {
+    Ok(crate::dynamics::check_finite(quantity, x)?)
 }
 
 impl From<NonFinite> for ObserverError {
@@ -84,6 +101,19 @@ impl Friction {
                 )
             })
             .unzip()
+    }
+
+    /// Checks the coefficients: each finite and ≥ 0 (as the robot model requires of its drives).
+    ///
+    /// # Errors
+    /// [`ObserverError::NonFinite`] for `input` at `index` (the joint), saying the valid range.
+    pub fn check(&self, input: &'static str, index: usize) -> Result<(), ObserverError> {
+        let ok = |v: Real| v.is_finite() && v >= 0.0;
+        if ok(self.viscous) && ok(self.coulomb) && ok(self.smoothing) {
+            Ok(())
+        } else {
+            Err(ObserverError::NonFinite { input, index })
+        }
     }
 
     /// Friction torque at joint velocity `qd`.

@@ -27,7 +27,7 @@
 
 use nalgebra::DVector;
 
-use super::{Friction, ObserverError};
+use super::{Friction, ObserverError, check_friction, check_result};
 use crate::Robot;
 use crate::dynamics::Dynamics;
 use crate::dynamics::check_finite;
@@ -128,24 +128,29 @@ pub struct MomentumObserver {
     m_prev: DVector<Real>,
     integral: DVector<Real>,
     r: DVector<Real>,
-    // Scratch buffers (no state): p, β, input τ and model term m of the current step.
+    kinetic_energy: Real,
+    // Scratch (no state): p, β, input τ, model term m, T and the updated integral and residual of
+    // the step being taken, committed once all are finite.
     p: DVector<Real>,
     beta: DVector<Real>,
     tau: DVector<Real>,
     m: DVector<Real>,
-    kinetic_energy: Real,
+    t_next: Real,
+    integral_next: DVector<Real>,
+    r_next: DVector<Real>,
 }
 
 impl MomentumObserver {
     /// An observer for `n = cfg.gains.len()` joints.
     ///
     /// # Errors
-    /// When the configuration's vectors differ in length, or a gain or the sample time is not a
-    /// positive finite number.
+    /// When the configuration's vectors differ in length, a gain or the sample time is not a
+    /// positive finite number, or a friction coefficient is negative or not finite.
     pub fn new(cfg: MomentumConfig) -> Result<Self, ObserverError> {
         let n = cfg.gains.len();
         check_len("friction", cfg.friction.len(), n)?;
         check_len("actuated", cfg.actuated.len(), n)?;
+        check_friction(&cfg.friction)?;
         for (i, &k) in cfg.gains.iter().enumerate() {
             if !(k.is_finite() && k > 0.0) {
                 return Err(ObserverError::NonFinite { input: "gains (must be > 0)", index: i });
@@ -169,7 +174,10 @@ impl MomentumObserver {
             p: z.clone(),
             beta: z.clone(),
             tau: z.clone(),
-            m: z,
+            m: z.clone(),
+            t_next: 0.0,
+            integral_next: z.clone(),
+            r_next: z,
             kinetic_energy: 0.0,
         })
     }
@@ -210,7 +218,8 @@ impl MomentumObserver {
     /// external joint torque `tau_known` (empty slice: none), each of length `n`. Returns `r`.
     ///
     /// # Errors
-    /// A length mismatch or a non-finite input or model value; the state is then unchanged.
+    /// A length mismatch, a non-finite input, or finite inputs so large that a model value or the
+    /// updated residual overflows; the state is then unchanged.
     pub fn step<D: Dynamics + ?Sized>(
         &mut self,
         dynamics: &mut D,
@@ -219,6 +228,32 @@ impl MomentumObserver {
         tau_m: &[Real],
         tau_known: &[Real],
     ) -> Result<&DVector<Real>, ObserverError> {
+        if let Err(e) = self.propose(dynamics, q, qd, tau_m, tau_known) {
+            self.scrub();
+            return Err(e);
+        }
+        self.commit();
+        Ok(&self.r)
+    }
+
+    /// Clears the scratch buffers after a refused step, so that no overflowed value stays behind.
+    fn scrub(&mut self) {
+        for v in [&mut self.p, &mut self.beta, &mut self.tau, &mut self.m, &mut self.integral_next, &mut self.r_next] {
+            v.fill(0.0);
+        }
+        self.t_next = 0.0;
+    }
+
+    /// The checks and the update of [`step`](Self::step) into the scratch buffers, leaving the
+    /// state as it is; [`commit`](Self::commit) makes it the state.
+    fn propose<D: Dynamics + ?Sized>(
+        &mut self,
+        dynamics: &mut D,
+        q: &[Real],
+        qd: &[Real],
+        tau_m: &[Real],
+        tau_known: &[Real],
+    ) -> Result<(), ObserverError> {
         let n = self.dof();
         check_len("q", q.len(), n)?;
         check_len("qd", qd.len(), n)?;
@@ -233,43 +268,57 @@ impl MomentumObserver {
         let t = dynamics.residual_terms(q, qd, &mut self.p, &mut self.beta)?;
         check_finite("model p (q, qd too large?)", self.p.as_slice())?;
         check_finite("model beta (q, qd too large?)", self.beta.as_slice())?;
+        check_result("model kinetic energy (q, qd too large?)", &[t])?;
         for i in 0..n {
             let tm = if self.cfg.actuated[i] { tau_m[i] } else { 0.0 };
             self.tau[i] = tm + tau_known.get(i).copied().unwrap_or(0.0);
             self.m[i] = self.beta[i] + self.cfg.friction[i].torque(qd[i]);
         }
-        self.kinetic_energy = t;
+        check_result("input torque tau_m + tau_known (too large)", self.tau.as_slice())?;
+        check_result("model term beta + friction (too large)", self.m.as_slice())?;
+        self.t_next = t;
         if !self.started {
-            self.started = true;
-            self.p0.copy_from(&self.p);
-            self.p_prev.copy_from(&self.p);
-            self.tau_prev.copy_from(&self.tau);
-            self.m_prev.copy_from(&self.m);
-            self.integral.fill(0.0);
-            self.r.fill(0.0);
-            return Ok(&self.r);
+            return Ok(());
         }
         let dt = self.cfg.dt;
         for i in 0..n {
             let k = self.cfg.gains[i];
             match self.cfg.discretization {
                 Discretization::Euler => {
-                    self.integral[i] += dt * (self.tau_prev[i] - self.m_prev[i] + self.r[i]);
-                    self.r[i] = k * (self.p[i] - self.p0[i] - self.integral[i]);
+                    self.integral_next[i] = self.integral[i] + dt * (self.tau_prev[i] - self.m_prev[i] + self.r[i]);
+                    self.r_next[i] = k * (self.p[i] - self.p0[i] - self.integral_next[i]);
                 }
                 Discretization::Exact => {
                     let tau =
                         if self.cfg.torque_hold { self.tau_prev[i] } else { 0.5 * (self.tau_prev[i] + self.tau[i]) };
                     let mean = (self.p[i] - self.p_prev[i]) / dt - tau + 0.5 * (self.m[i] + self.m_prev[i]);
                     let a = self.alpha[i];
-                    self.r[i] = a * self.r[i] + (1.0 - a) * mean;
+                    self.r_next[i] = a * self.r[i] + (1.0 - a) * mean;
                 }
             }
+        }
+        check_result("residual integral (inputs too large for the sample time)", self.integral_next.as_slice())?;
+        check_result("residual r (inputs too large for the sample time)", self.r_next.as_slice())?;
+        Ok(())
+    }
+
+    /// Makes the update of the last successful [`propose`](Self::propose) the state.
+    fn commit(&mut self) {
+        self.kinetic_energy = self.t_next;
+        if self.started {
+            if self.cfg.discretization == Discretization::Euler {
+                self.integral.copy_from(&self.integral_next);
+            }
+            self.r.copy_from(&self.r_next);
+        } else {
+            self.started = true;
+            self.p0.copy_from(&self.p);
+            self.integral.fill(0.0);
+            self.r.fill(0.0);
         }
         self.p_prev.copy_from(&self.p);
         self.tau_prev.copy_from(&self.tau);
         self.m_prev.copy_from(&self.m);
-        Ok(&self.r)
     }
 }
 
@@ -298,10 +347,10 @@ impl DualBandwidth {
         Ok(DualBandwidth { low: MomentumObserver::new(lo)?, high: MomentumObserver::new(hi)? })
     }
 
-    /// Steps both observers.
+    /// Steps both observers, or neither.
     ///
     /// # Errors
-    /// As [`MomentumObserver::step`].
+    /// As [`MomentumObserver::step`]; both states are then unchanged.
     pub fn step<D: Dynamics + ?Sized>(
         &mut self,
         dynamics: &mut D,
@@ -310,17 +359,29 @@ impl DualBandwidth {
         tau_m: &[Real],
         tau_known: &[Real],
     ) -> Result<(), ObserverError> {
-        self.low.step(dynamics, q, qd, tau_m, tau_known)?;
-        self.high.step(dynamics, q, qd, tau_m, tau_known)?;
+        let proposed = self.low.propose(dynamics, q, qd, tau_m, tau_known);
+        if let Err(e) = proposed.and_then(|()| self.high.propose(dynamics, q, qd, tau_m, tau_known)) {
+            self.low.scrub();
+            self.high.scrub();
+            return Err(e);
+        }
+        self.low.commit();
+        self.high.commit();
         Ok(())
     }
 
     /// `‖r_high − r_low‖ / max(‖r_high‖, floor)`: near 0 for a slow (intentional) contact, large
-    /// during the transient of a hard collision.
+    /// during the transient of a hard collision; 0 when both residuals are zero. Computed scaled by
+    /// the largest component, so that huge residuals do not overflow the norms; allocation-free.
     pub fn transient_ratio(&self, floor: Real) -> Real {
-        let hi = self.high.residual();
-        let d = (hi - self.low.residual()).norm();
-        d / hi.norm().max(floor)
+        let (hi, lo) = (self.high.residual(), self.low.residual());
+        let s = hi.iter().chain(lo.iter()).fold(0.0, |m: Real, v| m.max(v.abs()));
+        if s == 0.0 {
+            return 0.0;
+        }
+        let d = hi.iter().zip(lo.iter()).map(|(a, b)| (a / s - b / s).powi(2)).sum::<Real>().sqrt();
+        let h = hi.iter().map(|a| (a / s).powi(2)).sum::<Real>().sqrt();
+        d / h.max(floor / s)
     }
 }
 
@@ -331,7 +392,8 @@ impl DualBandwidth {
 /// `jac` is a `6 × n` work buffer, `out` has length `n`.
 ///
 /// # Errors
-/// Wrong buffer sizes, a body index out of range, or non-finite inputs.
+/// Wrong buffer sizes, a body index out of range, non-finite inputs, or a torque that overflows
+/// (`out` then holds no meaningful value).
 #[allow(clippy::too_many_arguments)]
 pub fn wrench_torque<D: Dynamics + ?Sized>(
     dynamics: &mut D,
@@ -345,12 +407,16 @@ pub fn wrench_torque<D: Dynamics + ?Sized>(
 ) -> Result<(), ObserverError> {
     let n = dynamics.dof();
     check_len("out", out.len(), n)?;
+    check_len("q", q.len(), n)?;
+    check_finite("point", point.as_slice())?;
+    check_finite("q", q)?;
     check_finite("force", force.as_slice())?;
     check_finite("moment", moment.as_slice())?;
     dynamics.point_jacobian(body, point, q, jac)?;
+    check_finite("model Jacobian (point too far?)", jac.as_slice())?;
     let w = [force.x, force.y, force.z, moment.x, moment.y, moment.z];
     for (j, o) in out.iter_mut().enumerate() {
         *o = (0..6).map(|r| jac[(r, j)] * w[r]).sum();
     }
-    Ok(())
+    check_result("joint torque (wrench too large)", out)
 }

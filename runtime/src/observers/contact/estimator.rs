@@ -5,8 +5,11 @@
 
 use nalgebra::Vector6;
 
+use super::geometry::check_collisions;
 use super::line::{LineOfAction, intersect};
-use super::solve::{InverseConfig, InverseInfo, NormalEquations, damped_solve3, damped_solve6, normal_equations_from};
+use super::solve::{
+    InverseConfig, InverseInfo, NormalEquations, damped_solve3, damped_solve6, normal_equations_from, too_large,
+};
 use super::{ContactError, ContactPoint};
 use crate::dynamics::check_finite;
 use crate::dynamics::check_len;
@@ -130,7 +133,8 @@ impl ContactEstimator {
     /// `G = J_o W J_oᵀ`, `h = J_o W r`, `rᵀWr` for the origin Jacobian `J_o` of `body`.
     ///
     /// # Errors
-    /// Wrong lengths, a body out of range, non-finite input, or a dynamics length mismatch.
+    /// Wrong lengths, a body out of range, non-finite input, a dynamics length mismatch, or `q`,
+    /// `r` so large that the normal equations overflow.
     pub fn normal_equations<D: Dynamics + ?Sized>(
         &mut self,
         dynamics: &mut D,
@@ -142,7 +146,13 @@ impl ContactEstimator {
         check_len("dynamics dof", dynamics.dof(), self.n)?;
         let world_x_body = dynamics.body_pose(body, q)?;
         dynamics.point_jacobian(body, &Vec3::zeros(), q, &mut self.jac)?;
-        Ok(normal_equations_from(&self.jac, &self.weights, r, world_x_body))
+        let ne = normal_equations_from(&self.jac, &self.weights, r, world_x_body);
+        if let Err(e) = ne.check() {
+            // No overflowed Jacobian entry stays behind.
+            self.jac.fill(0.0);
+            return Err(e);
+        }
+        Ok(ne)
     }
 
     /// Wrench at the origin of `body`, `F̂_i = (J_iᵀ)^# r`.
@@ -165,7 +175,11 @@ impl ContactEstimator {
     /// Wrench at the body origin from its normal equations: `F̂ = (J W Jᵀ + λ² I₆)^# J W r`.
     fn wrench_from(&self, ne: &NormalEquations, body: usize) -> Result<WrenchEstimate, ContactError> {
         let (x, info) = damped_solve6(&ne.g, &ne.h, &self.wrench_inverse)?;
-        let fit = (ne.rwr - 2.0 * x.dot(&ne.h) + x.dot(&(ne.g * x))).max(0.0).sqrt();
+        let fit = ne.rwr - 2.0 * x.dot(&ne.h) + x.dot(&(ne.g * x));
+        if !fit.is_finite() {
+            return Err(too_large("wrench fit error (r too large)", 0));
+        }
+        let fit = fit.max(0.0).sqrt();
         Ok(WrenchEstimate {
             body,
             force: Vec3::new(x[0], x[1], x[2]),
@@ -179,8 +193,12 @@ impl ContactEstimator {
     /// Line of action of a wrench estimate.
     ///
     /// # Errors
-    /// [`ContactError::NoForce`] when `‖f̂‖ < min_force`.
+    /// [`ContactError::NoForce`] when `‖f̂‖ < min_force`; [`ContactError::Config`] when
+    /// `min_force` is negative or not finite; as [`LineOfAction::from_wrench`].
     pub fn line_of_action(&self, w: &WrenchEstimate) -> Result<LineOfAction, ContactError> {
+        if !(self.min_force.is_finite() && self.min_force >= 0.0) {
+            return Err(ContactError::Config("min_force must be finite and ≥ 0"));
+        }
         LineOfAction::from_wrench(&w.force, &w.moment, &w.world_x_body, self.min_force)
     }
 
@@ -207,23 +225,28 @@ impl ContactEstimator {
     /// Force at `point_body` from precomputed normal equations (no dynamics call).
     ///
     /// # Errors
-    /// [`ContactError::Decomposition`].
+    /// [`ContactError::Decomposition`]; a non-finite point or normal equations, or values so
+    /// large that the estimate overflows ([`ContactError::Input`]).
     pub fn force_from(&self, ne: &NormalEquations, point_body: &Vec3) -> Result<ForceEstimate, ContactError> {
+        check_finite("point_body", point_body.as_slice())?;
+        ne.check()?;
         let (a, b) = ne.point_system(point_body);
         let (f, info) = damped_solve3(&a, &b, &self.point_inverse)?;
-        Ok(ForceEstimate {
-            force: f,
-            point_world: ne.world_x_body.transform_point(point_body),
-            info,
-            cost: ne.cost(&a, &b, &f),
-        })
+        let point_world = ne.world_x_body.transform_point(point_body);
+        let cost = ne.cost(&a, &b, &f);
+        check_finite("contact point (too far from the body)", point_world.as_slice())?;
+        if !cost.is_finite() {
+            return Err(too_large("force fit cost (r too large)", 0));
+        }
+        Ok(ForceEstimate { force: f, point_world, info, cost })
     }
 
     /// The whole chain on `body` with its collision shapes: wrench, line of action, contact point,
     /// force at the point (computed from one Jacobian evaluation).
     ///
     /// # Errors
-    /// As [`wrench`](Self::wrench) and [`line_of_action`](Self::line_of_action).
+    /// As [`wrench`](Self::wrench) and [`line_of_action`](Self::line_of_action);
+    /// [`ContactError::InvalidShape`] for a shape with a bad size or frame.
     pub fn localize<D: Dynamics + ?Sized>(
         &mut self,
         dynamics: &mut D,
@@ -234,10 +257,16 @@ impl ContactEstimator {
     ) -> Result<Localization, ContactError> {
         self.wrench_inverse.check()?;
         self.point_inverse.check()?;
+        check_collisions(collisions)?;
         let ne = self.normal_equations(dynamics, body, q, r)?;
         let wrench = self.wrench_from(&ne, body)?;
         let line = self.line_of_action(&wrench)?;
         let point = intersect(&line, collisions);
+        let scalars = [point.lambda, point.distance_to_line];
+        let values = point.point_body.iter().chain(point.normal_body.iter()).chain(&scalars);
+        if let Some(index) = values.into_iter().position(|v| !v.is_finite()) {
+            return Err(too_large("contact point (line of action too far from the body)", index));
+        }
         let force = self.force_from(&ne, &point.point_body)?;
         Ok(Localization { wrench, line, point, force })
     }

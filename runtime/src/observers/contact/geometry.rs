@@ -4,8 +4,38 @@
 
 use nalgebra::Vector3;
 
+use super::ContactError;
 use crate::model::{Collision, Shape};
 use crate::spatial::{Real, Vec3};
+
+/// Largest size and frame offset of a collision shape (m): the shape queries square sizes and
+/// offsets, so bounded ones keep every point, normal and distance finite. 1000 km is far beyond
+/// any robot; a larger value is a unit error.
+pub const MAX_EXTENT: Real = 1e6;
+
+/// Checks that every primitive in `collisions` has sizes in `[0, MAX_EXTENT]` in a frame whose
+/// offset is within [`MAX_EXTENT`] and whose rotation has entries in `[−1, 1]` (to rounding).
+/// Meshes, which are skipped, are not checked.
+///
+/// # Errors
+/// [`ContactError::InvalidShape`] with the index of the first bad shape.
+pub fn check_collisions(collisions: &[Collision]) -> Result<(), ContactError> {
+    let size = |v: &Real| (0.0..=MAX_EXTENT).contains(v);
+    for (index, c) in collisions.iter().enumerate() {
+        let sizes = match &c.shape {
+            Shape::Box { size: s } => s.iter().all(size),
+            Shape::Cylinder { radius, length } | Shape::Capsule { radius, length } => size(radius) && size(length),
+            Shape::Sphere { radius } => size(radius),
+            Shape::Mesh { .. } => continue,
+        };
+        let t = &c.body_x_shape;
+        let frame = t.rot.iter().all(|v| v.abs() <= 1.0 + 1e-6) && t.trans.iter().all(|v| v.abs() <= MAX_EXTENT);
+        if !(sizes && frame) {
+            return Err(ContactError::InvalidShape { index });
+        }
+    }
+    Ok(())
+}
 
 /// Whether a shape is one of the supported primitives (not a mesh).
 pub fn is_supported(shape: &Shape) -> bool {

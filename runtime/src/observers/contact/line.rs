@@ -4,6 +4,7 @@
 
 use super::ContactError;
 use super::geometry::{closest_on_line, closest_surface_point, line_interval};
+use super::solve::too_large;
 use crate::model::Collision;
 use crate::spatial::{Real, Transform, Vec3};
 
@@ -33,21 +34,24 @@ impl LineOfAction {
     /// `world_x_body`.
     ///
     /// # Errors
-    /// [`ContactError::NoForce`] when `‖f̂‖ < min_force` (or a value is not finite).
+    /// [`ContactError::NoForce`] when `‖f̂‖ < min_force` (or a value is not finite);
+    /// [`ContactError::Input`] when the wrench is so large that the line overflows.
     pub fn from_wrench(
         force: &Vec3,
         moment: &Vec3,
         world_x_body: &Transform,
         min_force: Real,
     ) -> Result<LineOfAction, ContactError> {
-        let norm = force.norm();
+        // ‖f̂‖ scaled by the largest component, so that a huge force does not overflow it.
+        let scale = force.amax();
+        let norm = if scale > 0.0 && scale.is_finite() { scale * (force / scale).norm() } else { scale };
         if !(norm.is_finite() && norm > 0.0 && norm >= min_force) || moment.iter().any(|v| !v.is_finite()) {
             return Err(ContactError::NoForce { norm, min: min_force });
         }
         let dir = force / norm;
-        let foot_world = force.cross(moment) / (norm * norm);
+        let foot_world = dir.cross(moment) / norm;
         let rt = world_x_body.rot.transpose();
-        Ok(LineOfAction {
+        let line = LineOfAction {
             foot_world,
             foot_body: rt * foot_world,
             direction_world: dir,
@@ -55,7 +59,13 @@ impl LineOfAction {
             origin_world: world_x_body.trans,
             force_norm: norm,
             moment_along_force: moment.dot(&dir),
-        })
+        };
+        let vectors = [line.foot_world, line.foot_body, line.direction_world, line.direction_body, line.origin_world];
+        let scalars = [line.force_norm, line.moment_along_force];
+        match vectors.iter().flat_map(|v| v.iter()).chain(&scalars).position(|v| !v.is_finite()) {
+            Some(index) => Err(too_large("line of action (wrench too large)", index)),
+            None => Ok(line),
+        }
     }
 
     /// World point `origin + foot + λ · direction`.

@@ -50,7 +50,9 @@
 //! Every call is allocation-free given a [`ContactEstimator`] built once for `n` joints: the
 //! `n`-dependent Jacobian lives in a preallocated `DMatrix`, the rest is fixed-size `nalgebra`.
 //! Nothing panics on bad input: lengths and finiteness are checked and reported as
-//! [`ContactError`].
+//! [`ContactError`]. Finite inputs so large that the normal equations or an estimate overflow
+//! (a residual of `1e200` N·m, a point `1e300` m away) are refused the same way, so every
+//! estimate returned is finite (but for `InverseInfo::condition`, `∞` at rank 0).
 
 mod estimator;
 mod geometry;
@@ -59,7 +61,8 @@ mod solve;
 
 pub use estimator::{ContactEstimator, ForceEstimate, Localization, WrenchEstimate};
 pub use geometry::{
-    bounding_radius, closest_surface_point, is_supported, line_interval, project_to_surface, signed_distance,
+    MAX_EXTENT, bounding_radius, check_collisions, closest_surface_point, is_supported, line_interval,
+    project_to_surface, signed_distance,
 };
 pub use line::{ContactPoint, LineOfAction, PointKind, intersect};
 pub use solve::{Damping, InverseConfig, InverseInfo, NormalEquations};
@@ -90,6 +93,19 @@ pub enum ContactError {
     /// The body has no box, cylinder, capsule or sphere (meshes are not supported).
     #[error("no supported collision shape (box, cylinder, capsule, sphere)")]
     NoGeometry,
+    /// A collision shape has a size outside `[0, MAX_EXTENT]`, an offset beyond [`MAX_EXTENT`] or
+    /// a rotation entry outside `[−1, 1]` (NaN and ∞ included).
+    ///
+    /// Occurs with a hand-built [`Collision`](crate::model::Collision) or a robot file whose
+    /// geometry has such a value; correct the shape at `index` of the list passed.
+    #[error(
+        "collision shape {index}: a size outside [0, 1e6] m, an offset beyond 1e6 m or a rotation entry \
+         outside [-1, 1] (or not finite)"
+    )]
+    InvalidShape {
+        /// Index of the shape in the list passed.
+        index: usize,
+    },
     /// A configuration value is out of range.
     #[error("invalid configuration: {0}")]
     Config(&'static str),

@@ -5,6 +5,7 @@
 use nalgebra::{Matrix3, Matrix3x6, Matrix6, SymmetricEigen, Vector3, Vector6};
 
 use super::ContactError;
+use crate::observers::ObserverError;
 use crate::spatial::{Real, Transform, Vec3, skew};
 
 /// Regularization of the pseudo-inverses (see the [module docs](super), step 1).
@@ -49,7 +50,7 @@ impl Default for InverseConfig {
 }
 
 impl InverseConfig {
-    pub(super) fn check(&self) -> Result<(), ContactError> {
+    pub(crate) fn check(&self) -> Result<(), ContactError> {
         let ok = |v: Real| v.is_finite() && v >= 0.0;
         if !ok(self.rank_tolerance) {
             return Err(ContactError::Config("rank_tolerance must be finite and ≥ 0"));
@@ -80,6 +81,11 @@ pub struct InverseInfo {
     pub lambda: Real,
 }
 
+/// The error for a quantity that overflowed.
+pub(super) fn too_large(input: &'static str, index: usize) -> ContactError {
+    ContactError::Input(ObserverError::NonFinite { input, index })
+}
+
 /// Damping `λ` for the smallest kept singular value `σ_min`.
 fn damping_for(cfg: &InverseConfig, sigma_min: Real) -> Real {
     match cfg.damping {
@@ -98,12 +104,13 @@ fn damping_for(cfg: &InverseConfig, sigma_min: Real) -> Real {
 
 /// Solves `(A + λ² I) x = b` on the range of the symmetric positive semi-definite `A = J W Jᵀ`
 /// (its eigenvalues are the squared singular values of `W^{1/2} Jᵀ`), truncating and damping as
-/// configured: `x = Σ_{σ_k > tol} v_k (v_kᵀ b) / (σ_k² + λ²)`.
+/// configured: `x = Σ_{σ_k > tol} v_k (v_kᵀ b) / (σ_k² + λ²)`. A system or a solution that is not
+/// finite (values too large) is refused.
 macro_rules! damped_solver {
     ($name:ident, $dim:literal, $mat:ty, $vec:ty) => {
         pub(super) fn $name(a: &$mat, b: &$vec, cfg: &InverseConfig) -> Result<($vec, InverseInfo), ContactError> {
-            if a.iter().chain(b.iter()).any(|v| !v.is_finite()) {
-                return Err(ContactError::Decomposition);
+            if let Some(index) = a.iter().chain(b.iter()).position(|v| !v.is_finite()) {
+                return Err(too_large("normal equations (q, r or the point too large)", index));
             }
             let eig = SymmetricEigen::try_new(*a, Real::EPSILON, 10_000).ok_or(ContactError::Decomposition)?;
             let mut sigma = [0.0; $dim];
@@ -124,6 +131,9 @@ macro_rules! damped_solver {
                     let v = eig.eigenvectors.column(k);
                     x += v * (v.dot(b) / (sigma[k] * sigma[k] + lambda * lambda));
                 }
+            }
+            if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+                return Err(too_large("pseudo-inverse solution (r too large for the damping)", index));
             }
             let info = InverseInfo {
                 rank,
@@ -172,9 +182,25 @@ impl NormalEquations {
         (t * self.g * t.transpose(), t * self.h)
     }
 
-    /// `‖r − J_cᵀ f‖²_W = rᵀWr − 2 fᵀ b + fᵀ A f` for the system `(A, b)` of a point.
+    /// Checks that every value is finite.
+    ///
+    /// # Errors
+    /// [`ContactError::Input`] naming the normal equations when `q` or `r` were so large that
+    /// they overflowed.
+    pub fn check(&self) -> Result<(), ContactError> {
+        let x = &self.world_x_body;
+        let values = self.g.iter().chain(self.h.iter()).chain([&self.rwr]).chain(x.rot.iter()).chain(x.trans.iter());
+        match values.enumerate().find(|(_, v)| !v.is_finite()) {
+            Some((index, _)) => Err(too_large("normal equations (q or r too large)", index)),
+            None => Ok(()),
+        }
+    }
+
+    /// `‖r − J_cᵀ f‖²_W = rᵀWr − 2 fᵀ b + fᵀ A f` for the system `(A, b)` of a point (NaN or `∞`
+    /// when it overflows; `0` at least otherwise).
     pub fn cost(&self, a: &Matrix3<Real>, b: &Vector3<Real>, f: &Vector3<Real>) -> Real {
-        (self.rwr - 2.0 * f.dot(b) + f.dot(&(a * f))).max(0.0)
+        let c = self.rwr - 2.0 * f.dot(b) + f.dot(&(a * f));
+        if c.is_nan() { c } else { c.max(0.0) }
     }
 }
 

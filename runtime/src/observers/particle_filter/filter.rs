@@ -12,10 +12,33 @@ use crate::dynamics::{Dynamics, check_body};
 use crate::model::Collision;
 use crate::observers::ObserverError;
 use crate::observers::contact::{
-    ContactError, Localization, bounding_radius, is_supported, normal_equations_from, project_to_surface,
+    ContactError, Localization, MAX_EXTENT, NormalEquations, bounding_radius, check_collisions, is_supported,
+    normal_equations_from, project_to_surface,
 };
 use crate::rng::SplitMix64;
 use crate::spatial::{Real, Vec3};
+
+/// [`fit`], refusing a force or cost that overflowed (a residual too large for the shapes).
+fn checked_fit(
+    ne: &NormalEquations,
+    point: &Vec3,
+    normal: &Vec3,
+    cfg: &CpfConfig,
+) -> Result<(Vec3, Real), ContactError> {
+    let (f, cost) = fit(ne, point, normal, cfg)?;
+    match f.iter().chain([&cost]).position(|v| !v.is_finite()) {
+        Some(index) => Err(ObserverError::NonFinite { input: "particle force fit (r too large)", index }.into()),
+        None => Ok((f, cost)),
+    }
+}
+
+/// Refuses a particle whose point or normal overflowed.
+fn check_particle(input: &'static str, p: &Particle) -> Result<(), ContactError> {
+    match p.point.iter().chain(p.normal.iter()).position(|v| !v.is_finite()) {
+        Some(index) => Err(ObserverError::NonFinite { input, index }.into()),
+        None => Ok(()),
+    }
+}
 
 /// Contact particle filter on one body (see the [module docs](super)).
 #[derive(Clone, Debug)]
@@ -39,20 +62,24 @@ impl ContactParticleFilter {
     /// capsules, spheres) among `collisions` of `body`, for a robot with `n` joints.
     ///
     /// # Errors
-    /// [`ContactError::NoGeometry`] when no shape is supported; [`ContactError::Config`] for an
-    /// out-of-range setting; a wrong `measurement_std` length or a body out of range.
+    /// [`ContactError::NoGeometry`] when no shape is supported; [`ContactError::InvalidShape`] for
+    /// a shape with a bad size or frame; [`ContactError::Config`] for an out-of-range setting
+    /// (the pseudo-inverse's included); a wrong `measurement_std` length or a body out of range.
     pub fn new(n: usize, body: usize, collisions: &[Collision], cfg: CpfConfig) -> Result<Self, ContactError> {
         check_body(body, n)?;
         check_len("measurement_std", cfg.measurement_std.len(), n)?;
-        if let Some(index) = cfg.measurement_std.iter().position(|s| !(s.is_finite() && *s > 0.0)) {
-            return Err(ObserverError::NonFinite { input: "measurement_std (must be > 0)", index }.into());
+        if let Some(index) =
+            cfg.measurement_std.iter().position(|&s| !(s.is_finite() && s > 0.0 && (1.0 / (s * s)).is_finite()))
+        {
+            let input = "measurement_std (must be > 0, with 1/σ² finite)";
+            return Err(ObserverError::NonFinite { input, index }.into());
         }
         if cfg.particles == 0 {
             return Err(ContactError::Config("at least one particle"));
         }
         let nonneg = |v: Real| v.is_finite() && v >= 0.0;
-        if !(nonneg(cfg.motion_std) && nonneg(cfg.init_std)) {
-            return Err(ContactError::Config("motion_std and init_std must be finite and ≥ 0"));
+        if !((0.0..=MAX_EXTENT).contains(&cfg.motion_std) && (0.0..=MAX_EXTENT).contains(&cfg.init_std)) {
+            return Err(ContactError::Config("motion_std and init_std must be in [0, 1e6] m"));
         }
         if !(0.0..=1.0).contains(&cfg.resample_threshold) {
             return Err(ContactError::Config("resample_threshold must be in [0, 1]"));
@@ -61,6 +88,8 @@ impl ContactParticleFilter {
         if matches!(cfg.constraint, ForceConstraint::FrictionCone { mu, edges } if bad_cone(mu, edges)) {
             return Err(ContactError::Config("friction cone: μ ≥ 0 and 3 ≤ edges ≤ 8"));
         }
+        cfg.inverse.check()?;
+        check_collisions(collisions)?;
         let collisions: Vec<Collision> = collisions.iter().filter(|c| is_supported(&c.shape)).cloned().collect();
         if collisions.is_empty() {
             return Err(ContactError::NoGeometry);
@@ -143,17 +172,21 @@ impl ContactParticleFilter {
     /// onto the surface, equal weights.
     ///
     /// # Errors
-    /// A non-finite `center`.
+    /// A non-finite `center`, or one so far from the shapes (or `σ_init` so large) that the
+    /// projection overflows; the filter is then unchanged.
     pub fn initialize(&mut self, center_body: &Vec3) -> Result<(), ContactError> {
         check_finite("center_body", center_body.as_slice())?;
         let w = 1.0 / self.particles.len() as Real;
-        for p in self.particles.iter_mut() {
-            let x = center_body + Self::gaussian(&mut self.rng, self.cfg.init_std);
-            Self::project(&self.collisions, &x, p);
-            p.weight = w;
-            p.force = Vec3::zeros();
-            p.cost = 0.0;
+        let mut rng = self.rng.clone();
+        for (p, old) in self.scratch.iter_mut().zip(&self.particles) {
+            let x = center_body + Self::gaussian(&mut rng, self.cfg.init_std);
+            let mut np = Particle { weight: w, force: Vec3::zeros(), cost: 0.0, ..*old };
+            Self::project(&self.collisions, &x, &mut np);
+            check_particle("center_body (too far from the shapes)", &np)?;
+            *p = np;
         }
+        std::mem::swap(&mut self.particles, &mut self.scratch);
+        self.rng = rng;
         self.start();
         Ok(())
     }
@@ -194,9 +227,25 @@ impl ContactParticleFilter {
     /// residual `r` (length `n`).
     ///
     /// # Errors
-    /// [`ContactError::Config`] if not initialized; wrong lengths, non-finite input, or a failed
-    /// decomposition. On error the particles are unchanged unless the error came from a fit.
+    /// [`ContactError::Config`] if not initialized; wrong lengths, non-finite input, `q` or `r` so
+    /// large that a fit overflows, or a failed decomposition. On error the particles, the counts
+    /// and the generator are unchanged.
     pub fn update<D: Dynamics + ?Sized>(
+        &mut self,
+        dynamics: &mut D,
+        q: &[Real],
+        r: &[Real],
+    ) -> Result<CpfEstimate, ContactError> {
+        let result = self.try_update(dynamics, q, r);
+        if result.is_err() {
+            // No overflowed Jacobian entry stays behind.
+            self.jac.fill(0.0);
+        }
+        result
+    }
+
+    /// [`update`](Self::update), leaving the Jacobian buffer as it is on error.
+    fn try_update<D: Dynamics + ?Sized>(
         &mut self,
         dynamics: &mut D,
         q: &[Real],
@@ -213,13 +262,19 @@ impl ContactParticleFilter {
         let world_x_body = dynamics.body_pose(self.body, q)?;
         dynamics.point_jacobian(self.body, &Vec3::zeros(), q, &mut self.jac)?;
         let ne = normal_equations_from(&self.jac, &self.weights, r, world_x_body);
+        ne.check()?;
 
-        // Motion and measurement.
+        // Motion and measurement, on a copy of the particles and the generator until all succeed.
+        let mut rng = self.rng.clone();
+        self.scratch.copy_from_slice(&self.particles);
         let mut max_ll = Real::NEG_INFINITY;
-        for p in self.particles.iter_mut() {
-            let x = p.point + Self::gaussian(&mut self.rng, self.cfg.motion_std);
-            Self::project(&self.collisions, &x, p);
-            let (f, cost) = fit(&ne, &p.point, &p.normal, &self.cfg)?;
+        for p in self.scratch.iter_mut() {
+            let x = p.point + Self::gaussian(&mut rng, self.cfg.motion_std);
+            let mut np = *p;
+            Self::project(&self.collisions, &x, &mut np);
+            check_particle("particle (moved out of the range of f64)", &np)?;
+            *p = np;
+            let (f, cost) = checked_fit(&ne, &p.point, &p.normal, &self.cfg)?;
             p.force = f;
             p.cost = cost;
             // Keep log-weights in `weight` until normalization.
@@ -228,50 +283,47 @@ impl ContactParticleFilter {
             max_ll = max_ll.max(ll);
         }
         let mut sum = 0.0;
-        for p in self.particles.iter_mut() {
+        for p in self.scratch.iter_mut() {
             p.weight = (p.weight - max_ll).exp();
             sum += p.weight;
         }
-        let count = self.particles.len() as Real;
+        let count = self.scratch.len() as Real;
         let mut sum_sq = 0.0;
-        for p in self.particles.iter_mut() {
+        for p in self.scratch.iter_mut() {
             p.weight = if sum > 0.0 && sum.is_finite() { p.weight / sum } else { 1.0 / count };
             sum_sq += p.weight * p.weight;
         }
         let ess = if sum_sq > 0.0 { 1.0 / sum_sq } else { count };
 
         // Estimate.
+        let particles = &self.scratch;
         let (point, normal) = match self.cfg.estimate {
             EstimateMode::Best => {
-                let best =
-                    self.particles.iter().fold(&self.particles[0], |b, p| if p.weight > b.weight { p } else { b });
+                let best = particles.iter().fold(&particles[0], |b, p| if p.weight > b.weight { p } else { b });
                 (best.point, best.normal)
             }
             EstimateMode::WeightedMean => {
-                let mean = self.particles.iter().fold(Vec3::zeros(), |acc, p| acc + p.point * p.weight);
+                let mean = particles.iter().fold(Vec3::zeros(), |acc, p| acc + p.point * p.weight);
                 project_to_surface(&self.collisions, &mean).map(|(_, p, n)| (p, n)).unwrap_or((mean, Vec3::zeros()))
             }
         };
-        let (force, cost) = fit(&ne, &point, &normal, &self.cfg)?;
-        let spread = self.particles.iter().map(|p| p.weight * (p.point - point).norm_squared()).sum::<Real>().sqrt();
+        let (force, cost) = checked_fit(&ne, &point, &normal, &self.cfg)?;
+        let spread = particles.iter().map(|p| p.weight * (p.point - point).norm_squared()).sum::<Real>().sqrt();
+        let point_world = ne.world_x_body.transform_point(&point);
+        if let Some(index) = point_world.iter().chain([&spread]).position(|v| !v.is_finite()) {
+            return Err(ObserverError::NonFinite { input: "particle estimate (shapes too large)", index }.into());
+        }
 
-        // Resampling.
+        // Commit, then resample.
+        std::mem::swap(&mut self.particles, &mut self.scratch);
+        self.rng = rng;
         let resampled = ess < self.cfg.resample_threshold * count;
         if resampled {
             self.systematic_resample();
             self.resamples += 1;
         }
         self.updates += 1;
-        Ok(CpfEstimate {
-            point_body: point,
-            point_world: ne.world_x_body.transform_point(&point),
-            normal_body: normal,
-            force,
-            cost,
-            ess,
-            spread,
-            resampled,
-        })
+        Ok(CpfEstimate { point_body: point, point_world, normal_body: normal, force, cost, ess, spread, resampled })
     }
 
     /// Low-variance (systematic) resampling: one uniform draw, `N` equally spaced pointers into the

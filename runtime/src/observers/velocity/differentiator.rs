@@ -7,7 +7,7 @@ use super::VelocityEstimator;
 use crate::dynamics::Dynamics;
 use crate::dynamics::check_finite;
 use crate::dynamics::check_len;
-use crate::observers::ObserverError;
+use crate::observers::{ObserverError, check_result};
 use crate::spatial::Real;
 
 /// The baseline: numerical differentiation of the measured positions, the backward difference
@@ -16,7 +16,8 @@ use crate::spatial::Real;
 ///
 /// With encoders of step `Δ` it carries a quantization noise of order `Δ / T` (seed 000: "numerical
 /// differentiation vs. observer" on the KUKA LWR4); the low-pass trades it for a lag of `1/ω_c`.
-/// Its [`VelocityEstimator::step`] ignores the model and the torques.
+/// Its [`VelocityEstimator::step`] ignores the model and the torques (but refuses non-finite ones,
+/// as every estimator does).
 #[derive(Clone, Debug)]
 pub struct NumericalDifferentiator {
     dt: Real,
@@ -25,6 +26,8 @@ pub struct NumericalDifferentiator {
     started: bool,
     q_prev: DVector<Real>,
     y: DVector<Real>,
+    // Scratch (no state): the estimate of the step being taken.
+    y_next: DVector<Real>,
 }
 
 impl NumericalDifferentiator {
@@ -49,6 +52,7 @@ impl NumericalDifferentiator {
             started: false,
             q_prev: DVector::zeros(n),
             y: DVector::zeros(n),
+            y_next: DVector::zeros(n),
         })
     }
 
@@ -60,15 +64,23 @@ impl NumericalDifferentiator {
     /// One sample of positions `q` (length `n`); the first sample gives `0`.
     ///
     /// # Errors
-    /// A length mismatch or a non-finite value; the state is then unchanged.
+    /// A length mismatch, a non-finite value, or a position jump so large that the difference
+    /// quotient overflows; the state is then unchanged.
     pub fn step_positions(&mut self, q: &[Real]) -> Result<&DVector<Real>, ObserverError> {
         check_len("q", q.len(), self.q_prev.len())?;
         check_finite("q", q)?;
         if self.started {
             for (i, &qi) in q.iter().enumerate() {
                 let v = (qi - self.q_prev[i]) / self.dt;
-                self.y[i] = self.beta * self.y[i] + (1.0 - self.beta) * v;
+                self.y_next[i] = self.beta * self.y[i] + (1.0 - self.beta) * v;
             }
+            if let Err(e) =
+                check_result("velocity estimate (position jump too large for the sample time)", self.y_next.as_slice())
+            {
+                self.y_next.fill(0.0);
+                return Err(e);
+            }
+            self.y.copy_from(&self.y_next);
         } else {
             self.started = true;
             self.y.fill(0.0);
@@ -89,7 +101,10 @@ impl VelocityEstimator for NumericalDifferentiator {
         q: &[Real],
         tau_m: &[Real],
     ) -> Result<&DVector<Real>, ObserverError> {
+        check_len("q", q.len(), self.dof())?;
         check_len("tau_m", tau_m.len(), self.dof())?;
+        check_finite("q", q)?;
+        check_finite("tau_m", tau_m)?;
         self.step_positions(q)
     }
 

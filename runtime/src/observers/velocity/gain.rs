@@ -33,8 +33,8 @@ impl ModelBounds {
     /// `S` on `dynamics` (which must model `robot`). Allocates (not for a control loop).
     ///
     /// # Errors
-    /// `samples == 0`, a dimension mismatch between `robot` and `dynamics`, or a non-finite model
-    /// value.
+    /// `samples == 0`, a robot without joints, a dimension mismatch between `robot` and
+    /// `dynamics`, or a non-finite model value.
     pub fn sample<D: Dynamics + ?Sized>(
         dynamics: &mut D,
         robot: &Robot,
@@ -45,6 +45,9 @@ impl ModelBounds {
         check_len("robot dof", robot.dof(), n)?;
         if samples == 0 {
             return Err(ObserverError::NonFinite { input: "samples (must be ≥ 1)", index: 0 });
+        }
+        if n == 0 {
+            return Err(ObserverError::NonFinite { input: "robot dof (must be ≥ 1)", index: 0 });
         }
         let mut rng = SplitMix64::new(seed);
         let mut m = DMatrix::zeros(n, n);
@@ -73,7 +76,9 @@ impl ModelBounds {
     }
 
     /// Radius of initial errors guaranteed to converge under Theorem 1's gain with margin `η`:
-    /// `√(λ_min / λ_max) · η / c₀` (rad/s; our reading of `E(η)`, see the [module docs](super)).
+    /// `√(λ_min / λ_max) · η / c₀` (rad/s; our reading of `E(η)`, see the [module docs](super));
+    /// `∞` when `c₀ = 0` (no Coriolis coupling: every initial error converges), NaN for an `η`
+    /// that is not a positive number.
     pub fn attraction_radius(&self, eta: Real) -> Real {
         (self.lambda_min / self.lambda_max).sqrt() * eta / self.c0
     }
@@ -83,7 +88,7 @@ impl ModelBounds {
 /// `‖q̇‖ ≤ v_max` (rad/s) and the margin `η > 0` (kg·m²/s).
 ///
 /// # Errors
-/// `v_max < 0`, `η ≤ 0`, `λ_min ≤ 0`, `c₀ < 0`, or a non-finite argument.
+/// `v_max < 0`, `η ≤ 0`, `λ_min ≤ 0`, `c₀ < 0`, a non-finite argument, or a gain that overflows.
 pub fn theorem1_gain(bounds: &ModelBounds, v_max: Real, eta: Real) -> Result<Real, ObserverError> {
     let bad = |input| Err(ObserverError::NonFinite { input, index: 0 });
     if !(v_max.is_finite() && v_max >= 0.0) {
@@ -98,5 +103,9 @@ pub fn theorem1_gain(bounds: &ModelBounds, v_max: Real, eta: Real) -> Result<Rea
     if !(bounds.c0.is_finite() && bounds.c0 >= 0.0) {
         return bad("c0 (must be ≥ 0)");
     }
-    Ok((bounds.c0 * v_max + eta) / bounds.lambda_min)
+    let k = (bounds.c0 * v_max + eta) / bounds.lambda_min;
+    if !k.is_finite() {
+        return bad("v_max (the gain overflows)");
+    }
+    Ok(k)
 }

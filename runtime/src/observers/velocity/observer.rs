@@ -9,7 +9,7 @@ use crate::Robot;
 use crate::dynamics::Dynamics;
 use crate::dynamics::check_finite;
 use crate::dynamics::check_len;
-use crate::observers::{Friction, ObserverError};
+use crate::observers::{Friction, ObserverError, check_friction, check_result};
 use crate::spatial::Real;
 
 /// Time integration of the observer over one (sub)step (see the [module docs](super)).
@@ -204,10 +204,12 @@ impl VelocityObserver {
     ///
     /// # Errors
     /// When the configuration's vectors differ in length, the gain or the sample time is not a
-    /// positive finite number, or `substeps` is 0.
+    /// positive finite number, `substeps` is 0, `k₀ T` so large that the integration weights
+    /// overflow, or a friction coefficient is negative or not finite.
     pub fn new(cfg: VelocityObserverConfig) -> Result<Self, ObserverError> {
         let n = cfg.friction.len();
         check_len("actuated", cfg.actuated.len(), n)?;
+        check_friction(&cfg.friction)?;
         if !(cfg.gain.is_finite() && cfg.gain > 0.0) {
             return Err(ObserverError::NonFinite { input: "gain (must be > 0)", index: 0 });
         }
@@ -231,6 +233,9 @@ impl VelocityObserver {
             h * (one_minus_alpha - alpha * kh) / (kh * kh)
         };
         let w1 = w_sum - w0;
+        if ![alpha, one_minus_alpha, w_sum, w0, w1].iter().all(|w| w.is_finite()) {
+            return Err(ObserverError::NonFinite { input: "dt (gain × dt / substeps too large)", index: 0 });
+        }
         let z = DVector::zeros(n);
         Ok(VelocityObserver {
             cfg,
@@ -279,13 +284,14 @@ impl VelocityObserver {
     /// The observer's state `z = q̂̇ − k₀ q` of the last step into `out` (length `n`).
     ///
     /// # Errors
-    /// A length mismatch.
+    /// A length mismatch, or a `z` that overflows (`k₀ q` beyond the range of `f64`; `out` then
+    /// holds no meaningful value).
     pub fn z_into(&self, out: &mut [Real]) -> Result<(), ObserverError> {
         check_len("out", out.len(), self.dof())?;
         for (i, o) in out.iter_mut().enumerate() {
             *o = self.x[i] - self.cfg.gain * self.q_prev[i];
         }
-        Ok(())
+        check_result("z = q̂̇ − k₀ q (k₀ q overflows)", out)
     }
 
     /// The model acceleration `M⁻¹ (τ − S(q, q̂̇) q̂̇ − g − f(q̂̇))` at the last sample (with its
@@ -295,25 +301,11 @@ impl VelocityObserver {
     }
 }
 
-impl VelocityEstimator for VelocityObserver {
-    fn dof(&self) -> usize {
-        self.cfg.friction.len()
-    }
-
-    fn step<D: Dynamics + ?Sized>(
-        &mut self,
-        dynamics: &mut D,
-        q: &[Real],
-        tau_m: &[Real],
-    ) -> Result<&DVector<Real>, ObserverError> {
+impl VelocityObserver {
+    /// The step after the argument checks, with `tau` set: the new estimate, committed only when
+    /// every model value and the estimate are finite.
+    fn advance<D: Dynamics + ?Sized>(&mut self, dynamics: &mut D, q: &[Real]) -> Result<(), ObserverError> {
         let n = self.dof();
-        check_len("q", q.len(), n)?;
-        check_len("tau_m", tau_m.len(), n)?;
-        check_finite("q", q)?;
-        check_finite("tau_m", tau_m)?;
-        for ((t, &tm), &on) in self.tau.iter_mut().zip(tau_m).zip(&self.cfg.actuated) {
-            *t = if on { tm } else { 0.0 };
-        }
         let friction = self.cfg.friction.as_slice();
         if self.samples == 0 {
             self.model.at(dynamics, q)?;
@@ -325,7 +317,7 @@ impl VelocityEstimator for VelocityObserver {
             self.q_prev2.copy_from_slice(q);
             self.tau_prev.copy_from(&self.tau);
             self.a_prev.copy_from(&self.as_);
-            return Ok(&self.x);
+            return Ok(());
         }
         let (dt, k) = (self.cfg.dt, self.cfg.gain);
         let steps = self.cfg.substeps;
@@ -337,6 +329,8 @@ impl VelocityEstimator for VelocityObserver {
             self.vbar[i] = (qi - self.q_prev[i]) / dt;
             self.dd[i] = if quadratic { (qi - 2.0 * self.q_prev[i] + self.q_prev2[i]) / (dt * dt) } else { 0.0 };
         }
+        check_finite("position difference (jump too large for the sample time)", self.vbar.as_slice())?;
+        check_finite("position second difference (jump too large for the sample time)", self.dd.as_slice())?;
         self.xs.copy_from(&self.x);
         self.as_.copy_from(&self.a_prev);
         for j in 1..=steps {
@@ -390,6 +384,45 @@ impl VelocityEstimator for VelocityObserver {
         self.q_prev.copy_from_slice(q);
         self.tau_prev.copy_from(&self.tau);
         self.a_prev.copy_from(&self.as_);
+        Ok(())
+    }
+
+    /// Clears the scratch buffers after a refused step, so that no overflowed value stays behind.
+    fn scrub(&mut self) {
+        self.model.l.fill(0.0);
+        self.model.g.fill(0.0);
+        self.model.c.fill(0.0);
+        for v in [&mut self.tau, &mut self.vbar, &mut self.dd, &mut self.qs, &mut self.xs, &mut self.xp] {
+            v.fill(0.0);
+        }
+        self.as_.fill(0.0);
+        self.ae.fill(0.0);
+    }
+}
+
+impl VelocityEstimator for VelocityObserver {
+    fn dof(&self) -> usize {
+        self.cfg.friction.len()
+    }
+
+    fn step<D: Dynamics + ?Sized>(
+        &mut self,
+        dynamics: &mut D,
+        q: &[Real],
+        tau_m: &[Real],
+    ) -> Result<&DVector<Real>, ObserverError> {
+        let n = self.dof();
+        check_len("q", q.len(), n)?;
+        check_len("tau_m", tau_m.len(), n)?;
+        check_finite("q", q)?;
+        check_finite("tau_m", tau_m)?;
+        for ((t, &tm), &on) in self.tau.iter_mut().zip(tau_m).zip(&self.cfg.actuated) {
+            *t = if on { tm } else { 0.0 };
+        }
+        if let Err(e) = self.advance(dynamics, q) {
+            self.scrub();
+            return Err(e);
+        }
         Ok(&self.x)
     }
 

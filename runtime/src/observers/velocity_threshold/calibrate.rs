@@ -146,7 +146,7 @@ impl VelocityThresholds {
     ///
     /// # Errors
     /// An option out of range; an empty log; a joint without any bin of `min_samples` samples; a
-    /// singular least-squares system.
+    /// singular least-squares system; values so large that the fit or the bounds overflow.
     pub fn calibrate(log: &CalibrationData, options: &CalibrationOptions) -> Result<Self, VelocityThresholdError> {
         let opt = |option, problem: &str| VelocityThresholdError::InvalidOption { option, problem: problem.into() };
         if !(options.resolution.is_finite() && options.resolution > 0.0) {
@@ -315,7 +315,10 @@ fn calibrate_joint(col: Column<'_>, options: &CalibrationOptions) -> Result<Join
         .collect();
     let fitted = JointThresholds::from_fit(log.gains[col.i], gamma, w, design.first_bin, bins.clone());
     set_bounds(col, &design, &lp, &fitted, options, &mut bins);
-    Ok(JointThresholds::from_fit(log.gains[col.i], gamma, w, design.first_bin, bins))
+    // The checks of a table read from a file: finite values (huge residuals or velocities may
+    // overflow the fit or the bounds), lower ≤ upper.
+    JointThresholds::new(log.gains[col.i], gamma, w, design.first_bin, bins)
+        .map_err(|e| fail(format!("{e}; the log's values are too large for a calibration (check its units)")))
 }
 
 /// The parameters of (41), `[γ h_rms, piece parameters…]`, by the normal equations with a tiny

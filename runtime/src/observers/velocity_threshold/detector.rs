@@ -4,7 +4,7 @@
 use super::{Lowpass, VelocityThresholds, compensate};
 use crate::dynamics::check_finite;
 use crate::dynamics::check_len;
-use crate::observers::ObserverError;
+use crate::observers::{ObserverError, check_result};
 use crate::spatial::Real;
 
 impl VelocityThresholds {
@@ -21,6 +21,8 @@ impl VelocityThresholds {
             lower: vec![Real::NEG_INFINITY; n],
             upper: vec![Real::INFINITY; n],
             exceeded: vec![false; n],
+            next: std::array::from_fn(|_| vec![0.0; n]),
+            exceeded_next: vec![false; n],
         }
     }
 }
@@ -39,6 +41,10 @@ pub struct VelocityDetector {
     lower: Vec<Real>,
     upper: Vec<Real>,
     exceeded: Vec<bool>,
+    // Scratch (no state): x_prev, filtered, compensated, lower, upper and exceeded of the step
+    // being taken, committed once all are finite.
+    next: [Vec<Real>; 5],
+    exceeded_next: Vec<bool>,
 }
 
 impl VelocityDetector {
@@ -66,7 +72,8 @@ impl VelocityDetector {
     /// Returns per joint whether `r` left `[LT, UT]` (eq. (30)).
     ///
     /// # Errors
-    /// A length mismatch or a non-finite input; the state is then unchanged.
+    /// A length mismatch, a non-finite input, or finite inputs so large that the compensated
+    /// residual or the thresholds overflow; the state is then unchanged.
     pub fn step(&mut self, r: &[Real], qd: &[Real], h: &[Real]) -> Result<&[bool], ObserverError> {
         let n = self.dof();
         check_len("r", r.len(), n)?;
@@ -75,20 +82,36 @@ impl VelocityDetector {
         check_finite("r", r)?;
         check_finite("qd", qd)?;
         check_finite("h", h)?;
+        let [x_prev, filtered, compensated, lower, upper] = &mut self.next;
         for (i, j) in self.thresholds.joints.iter().enumerate() {
             let x = j.fme(qd[i]);
             let lp = &self.filters[i];
-            self.filtered[i] =
-                if self.started { lp.step(self.filtered[i], lp.model_input(self.x_prev[i], x)) } else { 0.0 };
-            self.x_prev[i] = x;
-            let c = compensate(r[i], j.gamma(), h[i], self.filtered[i]);
+            filtered[i] = if self.started { lp.step(self.filtered[i], lp.model_input(self.x_prev[i], x)) } else { 0.0 };
+            x_prev[i] = x;
+            let c = compensate(r[i], j.gamma(), h[i], filtered[i]);
             let (l, u) = j.band(qd[i]);
             let base = r[i] - c;
-            self.compensated[i] = c;
-            self.lower[i] = l + base;
-            self.upper[i] = u + base;
-            self.exceeded[i] = c < l || c > u;
+            compensated[i] = c;
+            lower[i] = l + base;
+            upper[i] = u + base;
+            self.exceeded_next[i] = c < l || c > u;
         }
+        let checked = check_result("friction error fme(qd) (qd too large)", x_prev)
+            .and_then(|()| check_result("filtered friction error (inputs too large)", filtered))
+            .and_then(|()| check_result("compensated residual (inputs too large)", compensated))
+            .and_then(|()| check_result("threshold LT (inputs too large)", lower))
+            .and_then(|()| check_result("threshold UT (inputs too large)", upper));
+        if let Err(e) = checked {
+            self.next.iter_mut().for_each(|v| v.fill(0.0));
+            return Err(e);
+        }
+        let [x_prev, filtered, compensated, lower, upper] = &mut self.next;
+        std::mem::swap(&mut self.x_prev, x_prev);
+        std::mem::swap(&mut self.filtered, filtered);
+        std::mem::swap(&mut self.compensated, compensated);
+        std::mem::swap(&mut self.lower, lower);
+        std::mem::swap(&mut self.upper, upper);
+        std::mem::swap(&mut self.exceeded, &mut self.exceeded_next);
         self.started = true;
         Ok(&self.exceeded)
     }

@@ -5,7 +5,7 @@ use super::{Lowpass, positive};
 use crate::dynamics::check_finite;
 use crate::dynamics::check_len;
 use crate::observers::momentum::MomentumConfig;
-use crate::observers::{Friction, ObserverError};
+use crate::observers::{Friction, ObserverError, check_friction, check_result};
 use crate::spatial::Real;
 
 /// `ĥ(t)` of seed 004, eq. (22): the observer's low-pass filter applied to the model torque
@@ -26,6 +26,8 @@ pub struct ModelTorque {
     tau_prev: Vec<Real>,
     f_prev: Vec<Real>,
     h: Vec<Real>,
+    // Scratch (no state): the same four of the step being taken, committed once all are finite.
+    next: [Vec<Real>; 4],
 }
 
 impl ModelTorque {
@@ -33,11 +35,13 @@ impl ModelTorque {
     ///
     /// # Errors
     /// As [`MomentumObserver::new`](crate::observers::momentum::MomentumObserver::new): vectors of different
-    /// lengths, a gain or the sample time not positive.
+    /// lengths, a gain or the sample time not positive, a friction coefficient negative or not
+    /// finite.
     pub fn new(cfg: &MomentumConfig) -> Result<Self, ObserverError> {
         let n = cfg.gains.len();
         check_len("friction", cfg.friction.len(), n)?;
         check_len("actuated", cfg.actuated.len(), n)?;
+        check_friction(&cfg.friction)?;
         for (i, &k) in cfg.gains.iter().enumerate() {
             positive("gains (must be > 0)", k, i)?;
         }
@@ -52,6 +56,7 @@ impl ModelTorque {
             tau_prev: vec![0.0; n],
             f_prev: vec![0.0; n],
             h: vec![0.0; n],
+            next: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
         })
     }
 
@@ -76,7 +81,8 @@ impl ModelTorque {
     /// (`tau_known` empty: none). Returns `ĥ`. Allocation-free, `O(n)`.
     ///
     /// # Errors
-    /// A length mismatch or a non-finite input; the state is then unchanged.
+    /// A length mismatch, a non-finite input, or finite inputs so large that `ĥ` overflows; the
+    /// state is then unchanged.
     pub fn step(
         &mut self,
         r: &[Real],
@@ -95,21 +101,35 @@ impl ModelTorque {
         check_finite("qd", qd)?;
         check_finite("tau_m", tau_m)?;
         check_finite("tau_known", tau_known)?;
+        let [d, tau_next, f_next, h] = &mut self.next;
         for i in 0..n {
             let tm = if self.actuated[i] { tau_m[i] } else { 0.0 };
             let tau = tm + tau_known.get(i).copied().unwrap_or(0.0);
             let f = self.friction[i].torque(qd[i]);
-            if self.started {
+            d[i] = if self.started {
                 let lp = &self.filters[i];
                 let u = lp.torque_input(self.tau_prev[i], tau, self.hold) - lp.model_input(self.f_prev[i], f);
-                self.d[i] = lp.step(self.d[i], u);
+                lp.step(self.d[i], u)
             } else {
-                self.d[i] = 0.0;
-            }
-            self.tau_prev[i] = tau;
-            self.f_prev[i] = f;
-            self.h[i] = r[i] + self.d[i];
+                0.0
+            };
+            tau_next[i] = tau;
+            f_next[i] = f;
+            h[i] = r[i] + d[i];
         }
+        let checked = check_result("torque tau_m + tau_known (too large)", tau_next)
+            .and_then(|()| check_result("friction (qd too large)", f_next))
+            .and_then(|()| check_result("model torque h (inputs too large for the sample time)", d))
+            .and_then(|()| check_result("model torque h (inputs too large for the sample time)", h));
+        if let Err(e) = checked {
+            self.next.iter_mut().for_each(|v| v.fill(0.0));
+            return Err(e);
+        }
+        let [d, tau_next, f_next, h] = &mut self.next;
+        std::mem::swap(&mut self.d, d);
+        std::mem::swap(&mut self.tau_prev, tau_next);
+        std::mem::swap(&mut self.f_prev, f_next);
+        std::mem::swap(&mut self.h, h);
         self.started = true;
         Ok(&self.h)
     }
