@@ -105,7 +105,7 @@ pub mod joints {
     /// Index of joint `q7`.
     pub const Q7: usize = 6;
 }
-/// Frame indices by name (for [`frame_pose`](super::frame_pose) and [`frame_jacobian`](super::frame_jacobian)).
+/// Frame indices by name (for [`frame_pose`] and [`frame_jacobian`]).
 pub mod frames {
     /// Index of frame `base`.
     pub const BASE: usize = 0;
@@ -124,7 +124,7 @@ pub mod frames {
     /// Index of frame `link7`.
     pub const LINK7: usize = 7;
 }
-/// Body indices by name (for [`body_pose`](super::body_pose) and [`point_jacobian`](super::point_jacobian)).
+/// Body indices by name (for [`body_pose`] and [`point_jacobian`]).
 pub mod bodies {
     /// Index of body `link1` (moved by joint 1).
     pub const LINK1: usize = 0;
@@ -6590,16 +6590,15 @@ impl ResidualObserver {
         self.sigma
     }
     /// One sample of positions, velocities and motor torques. Returns `false`, leaving the
-    /// state unchanged, when an input or a model value is not finite.
+    /// state unchanged, when an input is not finite, or when finite inputs are so large
+    /// that a model value or an updated residual overflows (so an accepted step leaves the
+    /// state finite).
     pub fn step(&mut self, q: &[f64; DOF], qd: &[f64; DOF], tau_m: &[f64; DOF]) -> bool {
         if !(q.iter().chain(qd.iter()).chain(tau_m.iter()).all(|v| v.is_finite())) {
             return false;
         }
         let k = residual_terms(q, qd);
         let e = k.kinetic_energy + potential_energy(q);
-        if !(e.is_finite() && k.p.iter().chain(k.beta.iter()).all(|v| v.is_finite())) {
-            return false;
-        }
         let mut tau = [0.0; DOF];
         let mut m = [0.0; DOF];
         let mut fric = 0.0;
@@ -6609,23 +6608,28 @@ impl ResidualObserver {
             m[i] = k.beta[i] + f;
             fric += qd[i] * f;
         }
+        let mut r = [0.0; DOF];
+        let mut sigma = 0.0;
         if self.started {
             let dt = self.dt;
             let mut motor = 0.0;
             for i in 0..DOF {
                 let mean = (k.p[i] - self.p_prev[i]) / dt - self.tau_prev[i]
                     + 0.5 * (m[i] + self.m_prev[i]);
-                self.r[i] = self.alpha[i] * self.r[i] + (1.0 - self.alpha[i]) * mean;
+                r[i] = self.alpha[i] * self.r[i] + (1.0 - self.alpha[i]) * mean;
                 motor += 0.5 * (self.qd_prev[i] + qd[i]) * self.tau_prev[i];
             }
             let mean = (e - self.e_prev) / dt - motor + 0.5 * (fric + self.fric_prev);
-            self.sigma = self.energy_alpha * self.sigma
-                + (1.0 - self.energy_alpha) * mean;
-        } else {
-            self.started = true;
-            self.r = [0.0; DOF];
-            self.sigma = 0.0;
+            sigma = self.energy_alpha * self.sigma + (1.0 - self.energy_alpha) * mean;
         }
+        let model = k.p.iter().chain(k.beta.iter()).chain(m.iter());
+        if !([e, fric, sigma].iter().chain(model).chain(r.iter()).all(|v| v.is_finite()))
+        {
+            return false;
+        }
+        self.started = true;
+        self.r = r;
+        self.sigma = sigma;
         for i in 0..DOF {
             self.p_prev[i] = k.p[i];
         }

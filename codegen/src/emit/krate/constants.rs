@@ -83,9 +83,9 @@ pub(super) fn items(robot: &Robot) -> TokenStream {
 
         /// Joint indices by name.
         pub mod joints { #(#joint_consts)* }
-        /// Frame indices by name (for [`frame_pose`](super::frame_pose) and [`frame_jacobian`](super::frame_jacobian)).
+        /// Frame indices by name (for [`frame_pose`] and [`frame_jacobian`]).
         pub mod frames { #(#frame_consts)* }
-        /// Body indices by name (for [`body_pose`](super::body_pose) and [`point_jacobian`](super::point_jacobian)).
+        /// Body indices by name (for [`body_pose`] and [`point_jacobian`]).
         pub mod bodies { #(#body_consts)* }
     }
 }
