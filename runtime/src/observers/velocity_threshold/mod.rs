@@ -179,6 +179,12 @@ pub enum CalibrationProblem {
     /// The least-squares solution has a non-finite entry.
     #[error("the least-squares solution of eq. (41) is not finite")]
     NonFinite,
+    /// The fitted table is not valid (a value overflowed: the log's residuals or velocities are huge).
+    #[error("{reason}; the log's values are too large for a calibration (check its units)")]
+    Overflow {
+        /// What the table check found.
+        reason: String,
+    },
 }
 
 /// `Ok` for a positive finite `v`; otherwise the error an observer gives for a bad setting.
