@@ -69,6 +69,8 @@ pub struct ElasticDerivation {
     pub inverse_dynamics: Vec<ExprId>,
     /// Kinetic energy of links and rotors `T`.
     pub kinetic_energy: ExprId,
+    /// The link-side kinetic energy `T_q = ½ q̇ᵀ M q̇` (`T` at `θ̇ = 0`).
+    pub link_kinetic_energy: ExprId,
     /// Gravity potential `U_g` (links and rotor masses).
     pub gravity_energy: ExprId,
     /// Spring energy `U_e`.
@@ -180,6 +182,8 @@ pub fn derive_elastic(robot: &ElasticRobot, model: ElasticModel) -> ElasticDeriv
     let poses = kinematics::body_poses(&mut g, robot.robot(), &q, &q_e);
     let t = kinetic_energy(&mut g, robot, model, &poses.parent_x_body, &qd_e, &thetad_e);
     let u_g = gravity_energy(&mut g, robot, &poses.body_poses);
+    let still = vec![g.zero(); n];
+    let t_q = kinetic_energy(&mut g, robot, model, &poses.parent_x_body, &qd_e, &still);
 
     let velocities: Vec<VarId> = qd.iter().chain(&thetad).copied().collect();
     let dt = gradient(&mut g, t, &[velocities.clone(), q.clone()].concat());
@@ -280,6 +284,7 @@ pub fn derive_elastic(robot: &ElasticRobot, model: ElasticModel) -> ElasticDeriv
         joint_torque,
         inverse_dynamics,
         kinetic_energy: t,
+        link_kinetic_energy: t_q,
         gravity_energy: u_g,
         elastic_energy: u_e,
         total_energy: total,
