@@ -1,11 +1,14 @@
-//! The state shared by the emitters of one crate (the derivation and the operation counts of the
-//! functions emitted so far) and the nalgebra literals they build from a function's outputs.
+//! The state shared by the emitters of one crate (the derivation, the operation counts of the
+//! functions emitted so far, the file being written) and the nalgebra literals they build from a
+//! function's outputs.
 
 use proc_macro2::{Ident, Span, TokenStream};
 use quote::quote;
 
 use super::OpTable;
-use crate::emit::rust::{Body, body, float_lit};
+use super::writer::FileWriter;
+use crate::CodegenError;
+use crate::emit::rust::{Program, float_lit};
 use crate::ir::{ExprId, VarId};
 use crate::model::sym::STransform;
 use crate::model::{Derivation, SJacobian};
@@ -15,12 +18,14 @@ pub(super) fn ident(s: &str) -> Ident {
     Ident::new(s, Span::call_site())
 }
 
-/// One crate's derivation and the operation counts of its functions, in emission order.
+/// One crate's derivation, the operation counts of the functions emitted so far, and the text.
 pub(super) struct Ctx<'a> {
     /// The derivation every function body is scheduled from.
     pub d: &'a Derivation,
     /// Operation counts of the functions emitted so far.
     pub ops: OpTable,
+    /// The file, written as the functions are emitted.
+    pub w: FileWriter,
 }
 
 impl Ctx<'_> {
@@ -40,12 +45,24 @@ impl Ctx<'_> {
             .collect()
     }
 
-    /// The straight-line body of function `name` computing `outputs` from the input `arrays`;
-    /// records its operation count under `name`.
-    pub fn body(&mut self, name: &str, outputs: &[ExprId], arrays: &[&str]) -> Body {
-        let b = body(&self.d.graph, outputs, &self.inputs(arrays));
-        self.ops.push((name.to_string(), b.ops));
-        b
+    /// Writes function `name`: `head` (attributes and signature), then the straight-line body
+    /// computing `outputs` from the input `arrays`, ending in `result` of the output expressions.
+    /// Records its operation count under `name`.
+    ///
+    /// # Errors
+    /// [`CodegenError::Emit`] when the emitted tokens do not parse (a bug in the emitter).
+    pub fn function(
+        &mut self,
+        name: &str,
+        head: TokenStream,
+        outputs: &[ExprId],
+        arrays: &[&str],
+        result: impl FnOnce(&[TokenStream]) -> TokenStream,
+    ) -> Result<(), CodegenError> {
+        let program = Program::new(&self.d.graph, outputs, &self.inputs(arrays));
+        self.ops.push((name.to_string(), program.ops));
+        let result = result(&program.outputs());
+        self.w.function(head, &program, result)
     }
 }
 

@@ -1,61 +1,90 @@
 //! The kinematics functions of a generated crate: one private pose and one private Jacobian
 //! function per named frame and per body, and the public functions that dispatch to them by index.
 
-use proc_macro2::TokenStream;
 use quote::quote;
 use resgen_runtime::Robot;
 
 use super::emitter::{Ctx, ident, jacobian_expr, jacobian_outputs, pose_expr, pose_outputs};
+use crate::CodegenError;
 use crate::emit::rust::usize_lit;
 
-/// `frame_pose`, `frame_jacobian`, `body_pose` and `point_jacobian`, followed by the private
-/// per-frame and per-body functions they dispatch to. Operation counts are recorded per function,
-/// e.g. `frame_pose[tool0]`.
-pub(super) fn functions(ctx: &mut Ctx, robot: &Robot) -> TokenStream {
+/// Writes `frame_pose`, `frame_jacobian`, `body_pose` and `point_jacobian`, followed by the
+/// private per-frame and per-body functions they dispatch to. Operation counts are recorded per
+/// function, e.g. `frame_pose[tool0]`.
+///
+/// # Errors
+/// [`CodegenError::Emit`] when the emitted tokens do not parse (a bug in the emitter).
+pub(super) fn functions(ctx: &mut Ctx, robot: &Robot) -> Result<(), CodegenError> {
     let d = ctx.d;
     let n = d.n;
-    let mut private = TokenStream::new();
-    let mut frame_pose_arms = Vec::new();
-    let mut frame_jac_arms = Vec::new();
+    dispatch(ctx, robot.frames().len(), n)?;
     for k in 0..robot.frames().len() {
-        let fp = ident(&format!("frame_pose_{k}"));
-        let fj = ident(&format!("frame_jacobian_{k}"));
+        let (fp, fj) = (ident(&format!("frame_pose_{k}")), ident(&format!("frame_jacobian_{k}")));
         let name = &robot.frames()[k].name;
-        let b = ctx.body(&format!("frame_pose[{name}]"), &pose_outputs(&d.frame_poses[k]), &["q"]);
-        let (st, ex) = (b.statements, pose_expr(&b.outputs));
-        let b = ctx.body(&format!("frame_jacobian[{name}]"), &jacobian_outputs(&d.frame_jacobians[k]), &["q"]);
-        let (jst, jex) = (b.statements, jacobian_expr(n, &b.outputs));
-        private.extend(quote! {
-            #[inline]
-            fn #fp(q: &[f64; DOF]) -> Matrix4<f64> { #st #ex }
-            #[inline]
-            fn #fj(q: &[f64; DOF]) -> SMatrix<f64, 6, DOF> { #jst #jex }
-        });
-        let kl = usize_lit(k);
-        frame_pose_arms.push(quote!(#kl => Some(#fp(q))));
-        frame_jac_arms.push(quote!(#kl => Some(#fj(q))));
+        ctx.function(
+            &format!("frame_pose[{name}]"),
+            quote!(#[inline] fn #fp(q: &[f64; DOF]) -> Matrix4<f64>),
+            &pose_outputs(&d.frame_poses[k]),
+            &["q"],
+            pose_expr,
+        )?;
+        ctx.function(
+            &format!("frame_jacobian[{name}]"),
+            quote!(#[inline] fn #fj(q: &[f64; DOF]) -> SMatrix<f64, 6, DOF>),
+            &jacobian_outputs(&d.frame_jacobians[k]),
+            &["q"],
+            |o| jacobian_expr(n, o),
+        )?;
     }
-    let mut body_pose_arms = Vec::new();
-    let mut point_jac_arms = Vec::new();
     for i in 0..n {
-        let bp = ident(&format!("body_pose_{i}"));
-        let pj = ident(&format!("point_jacobian_{i}"));
+        let (bp, pj) = (ident(&format!("body_pose_{i}")), ident(&format!("point_jacobian_{i}")));
         let name = &robot.bodies()[i].name;
-        let b = ctx.body(&format!("body_pose[{name}]"), &pose_outputs(&d.body_poses[i]), &["q"]);
-        let (st, ex) = (b.statements, pose_expr(&b.outputs));
-        let b = ctx.body(&format!("point_jacobian[{name}]"), &jacobian_outputs(&d.point_jacobians[i]), &["q", "point"]);
-        let (jst, jex) = (b.statements, jacobian_expr(n, &b.outputs));
-        private.extend(quote! {
-            #[inline]
-            fn #bp(q: &[f64; DOF]) -> Matrix4<f64> { #st #ex }
-            #[inline]
-            fn #pj(q: &[f64; DOF], point: &[f64; 3]) -> SMatrix<f64, 6, DOF> { #jst #jex }
-        });
-        let il = usize_lit(i);
-        body_pose_arms.push(quote!(#il => Some(#bp(q))));
-        point_jac_arms.push(quote!(#il => Some(#pj(q, point))));
+        ctx.function(
+            &format!("body_pose[{name}]"),
+            quote!(#[inline] fn #bp(q: &[f64; DOF]) -> Matrix4<f64>),
+            &pose_outputs(&d.body_poses[i]),
+            &["q"],
+            pose_expr,
+        )?;
+        ctx.function(
+            &format!("point_jacobian[{name}]"),
+            quote!(#[inline] fn #pj(q: &[f64; DOF], point: &[f64; 3]) -> SMatrix<f64, 6, DOF>),
+            &jacobian_outputs(&d.point_jacobians[i]),
+            &["q", "point"],
+            |o| jacobian_expr(n, o),
+        )?;
     }
-    quote! {
+    Ok(())
+}
+
+/// The public functions that dispatch by index to the private per-frame (`frames` of them) and
+/// per-body (`n`) functions.
+fn dispatch(ctx: &mut Ctx, frames: usize, n: usize) -> Result<(), CodegenError> {
+    let arms = |count: usize, f: &dyn Fn(usize) -> proc_macro2::TokenStream| {
+        (0..count)
+            .map(|k| {
+                let (kl, call) = (usize_lit(k), f(k));
+                quote!(#kl => Some(#call))
+            })
+            .collect::<Vec<_>>()
+    };
+    let frame_pose_arms = arms(frames, &|k| {
+        let f = ident(&format!("frame_pose_{k}"));
+        quote!(#f(q))
+    });
+    let frame_jac_arms = arms(frames, &|k| {
+        let f = ident(&format!("frame_jacobian_{k}"));
+        quote!(#f(q))
+    });
+    let body_pose_arms = arms(n, &|i| {
+        let f = ident(&format!("body_pose_{i}"));
+        quote!(#f(q))
+    });
+    let point_jac_arms = arms(n, &|i| {
+        let f = ident(&format!("point_jacobian_{i}"));
+        quote!(#f(q, point))
+    });
+    ctx.w.items(quote! {
         /// World pose (4×4 homogeneous) of named frame `frame` (see [`frames`]); `None` if out of range.
         pub fn frame_pose(frame: usize, q: &[f64; DOF]) -> Option<Matrix4<f64>> {
             match frame { #(#frame_pose_arms,)* _ => None }
@@ -75,7 +104,5 @@ pub(super) fn functions(ctx: &mut Ctx, robot: &Robot) -> TokenStream {
         pub fn point_jacobian(body: usize, point: &[f64; 3], q: &[f64; DOF]) -> Option<SMatrix<f64, 6, DOF>> {
             match body { #(#point_jac_arms,)* _ => None }
         }
-
-        #private
-    }
+    })
 }
