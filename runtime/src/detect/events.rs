@@ -102,11 +102,19 @@ impl Segmentation {
     /// [module docs](super)). Several events may be active at once when they excite unrelated
     /// components (contacts on different branches of a tree, faults on different motors).
     pub(super) fn run(&self, robot: &Robot, trace: &Trace, flags: &Flags) -> Vec<Event> {
-        let mut s = Segmenter { rules: Rules { robot, trace, seg: *self }, out: Vec::new(), active: Vec::new() };
+        let n = robot.dof();
+        let mut s = Segmenter {
+            rules: Rules { robot, trace, seg: *self },
+            out: Vec::new(),
+            active: Vec::new(),
+            unexplained: vec![false; n],
+        };
+        let (mut exceeded, mut quiet) = (vec![false; n], vec![false; n]);
         for k in 0..trace.t.len() {
-            s.step(k, &flags.exceeded[k], &flags.quiet[k]);
+            flags.at(k, &mut exceeded, &mut quiet);
+            s.step(k, &exceeded, &quiet);
         }
-        let Segmenter { rules, mut out, active } = s;
+        let Segmenter { rules, mut out, active, .. } = s;
         for a in &active {
             rules.finish(&mut out, a, None);
         }
@@ -195,6 +203,8 @@ struct Segmenter<'a> {
     rules: Rules<'a>,
     out: Vec<Event>,
     active: Vec<Active>,
+    /// The components of the current sample that no active event explains.
+    unexplained: Vec<bool>,
 }
 
 impl Segmenter<'_> {
@@ -243,14 +253,15 @@ impl Segmenter<'_> {
     /// Exceeded components no active event explains start new events at sample `k`.
     fn start(&mut self, k: usize, exceeded: &[bool]) {
         let rules = self.rules;
-        let unexplained: Vec<bool> =
-            (0..exceeded.len()).map(|i| exceeded[i] && !self.active.iter().any(|a| rules.related(i, a.body))).collect();
-        if !unexplained.iter().any(|&b| b) || !rules.energy_ok(k) {
+        for (i, u) in self.unexplained.iter_mut().enumerate() {
+            *u = exceeded[i] && !self.active.iter().any(|a| rules.related(i, a.body));
+        }
+        if !self.unexplained.iter().any(|&b| b) || !rules.energy_ok(k) {
             return;
         }
         let (starts, kind) = match rules.seg.mode {
-            Mode::Collision => (colliding_bodies(rules.robot, &unexplained), EventKind::Collision),
-            Mode::Fault => (faulty_actuators(&unexplained), EventKind::Fault),
+            Mode::Collision => (colliding_bodies(rules.robot, &self.unexplained), EventKind::Collision),
+            Mode::Fault => (faulty_actuators(&self.unexplained), EventKind::Fault),
         };
         for body in starts {
             self.out.push(Event::at(rules.trace, k, kind, body, rules.name(body)));

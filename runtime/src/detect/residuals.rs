@@ -25,11 +25,12 @@ pub(super) struct ModelChoice {
 pub(super) struct Residuals {
     /// Momentum (and energy) residual per sample.
     pub trace: Trace,
-    /// With [`Options::classify`]: the momentum residual at a tenth of the gain, per sample.
-    pub low_gain: Option<Vec<Vec<Real>>>,
-    /// With [`Thresholds::Calibrated`]: the velocity-based detector's exceedance flags, per
-    /// sample and joint.
-    pub exceeded: Option<Vec<Vec<bool>>>,
+    /// With [`Options::classify`]: the momentum residual at a tenth of the gain, sample-major
+    /// (`n` values per sample).
+    pub low_gain: Option<Vec<Real>>,
+    /// With [`Thresholds::Calibrated`]: the velocity-based detector's exceedance flags,
+    /// sample-major (`n` flags per sample).
+    pub exceeded: Option<Vec<bool>>,
 }
 
 /// Runs the residuals of `options` under `choice` over every sample of `log` (sample time `dt`).
@@ -45,19 +46,68 @@ pub(super) fn residuals<D: Dynamics + ?Sized>(
     options: &Options,
     choice: ModelChoice,
 ) -> Result<Residuals, DetectError> {
+    let n = robot.dof();
     let mut observers = Observers::new(robot, dt, options, choice)?;
-    let mut velocity = Velocity::new(robot, log, dt, options.velocity)?;
-    let mut qd = vec![0.0; robot.dof()];
+    let mut velocity = Velocity::new(robot, log, dt, options.velocity, 0)?;
+    let mut qd = vec![0.0; n];
+    let len = log.len();
     let mut out = Residuals {
-        trace: Trace::default(),
-        low_gain: observers.low_gain.as_ref().map(|_| Vec::with_capacity(log.len())),
-        exceeded: observers.calibrated.as_ref().map(|_| Vec::with_capacity(log.len())),
+        trace: Trace {
+            t: Vec::with_capacity(len),
+            r: Vec::with_capacity(len),
+            sigma: Vec::with_capacity(if options.energy.is_some() { len } else { 0 }),
+        },
+        low_gain: observers.low_gain.as_ref().map(|_| Vec::with_capacity(len * n)),
+        exceeded: observers.calibrated.as_ref().map(|_| Vec::with_capacity(len * n)),
     };
-    for k in 0..log.len() {
+    for k in 0..len {
         velocity.at(dynamics, log, k, &mut qd)?;
         observers.step(dynamics, log, k, &qd, &mut out)?;
     }
     Ok(out)
+}
+
+/// The magnitudes `|r_i|` of the momentum residual alone under `choice` over the samples
+/// `range` of `log`, the observer started afresh at `range.start`, appended per joint to
+/// `magnitudes` after the first `skip` samples (the residual's rise from zero). What the model
+/// choice compares on long logs.
+///
+/// # Errors
+/// An observer that refuses its configuration or a sample.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn momentum_magnitudes<D: Dynamics + ?Sized>(
+    robot: &Robot,
+    dynamics: &mut D,
+    log: &Log,
+    dt: Real,
+    options: &Options,
+    choice: ModelChoice,
+    range: std::ops::Range<usize>,
+    skip: usize,
+    magnitudes: &mut [Vec<Real>],
+) -> Result<(), DetectError> {
+    let cfg = momentum_config(robot, dt, options, choice);
+    let mut momentum = MomentumObserver::new(cfg).map_err(DetectError::setup("momentum observer"))?;
+    let mut velocity = Velocity::new(robot, log, dt, options.velocity, range.start)?;
+    let mut qd = vec![0.0; robot.dof()];
+    let start = range.start;
+    for k in range {
+        velocity.at(dynamics, log, k, &mut qd)?;
+        let (t, q, tau) = (log.t[k], &log.q[k], &log.tau[k]);
+        let r = momentum.step(dynamics, q, &qd, tau, &[]).map_err(DetectError::at(k, t))?;
+        if k - start >= skip {
+            for (m, v) in magnitudes.iter_mut().zip(r.iter()) {
+                m.push(v.abs());
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The smallest momentum gain of `options` under `choice` (1/s): the residual rises from zero
+/// within a few `1/gain`.
+pub(super) fn slowest_gain(robot: &Robot, dt: Real, options: &Options, choice: ModelChoice) -> Real {
+    momentum_config(robot, dt, options, choice).gains.iter().copied().fold(Real::INFINITY, Real::min)
 }
 
 /// The momentum residual's configuration for `options` under `choice`: gain `K_o` on every joint
@@ -134,11 +184,11 @@ impl Observers {
         let r = self.momentum.step(dynamics, q, qd, tau, &[]).map_err(DetectError::at(k, t))?.as_slice().to_vec();
         if let (Some(lo), Some(trace)) = (&mut self.low_gain, &mut out.low_gain) {
             let rl = lo.step(dynamics, q, qd, tau, &[]).map_err(DetectError::at(k, t))?;
-            trace.push(rl.as_slice().to_vec());
+            trace.extend_from_slice(rl.as_slice());
         }
         if let (Some((mt, det)), Some(flags)) = (&mut self.calibrated, &mut out.exceeded) {
             let h = mt.step(&r, qd, tau, &[]).map_err(DetectError::at(k, t))?;
-            flags.push(det.step(&r, qd, h).map_err(DetectError::at(k, t))?.to_vec());
+            flags.extend_from_slice(det.step(&r, qd, h).map_err(DetectError::at(k, t))?);
         }
         out.trace.r.push(r);
         if let Some(e) = &mut self.energy {
@@ -158,7 +208,8 @@ enum Velocity<'a> {
 }
 
 impl<'a> Velocity<'a> {
-    fn new(robot: &Robot, log: &'a Log, dt: Real, source: VelocitySource) -> Result<Self, DetectError> {
+    /// The source `source` for samples from `start` on (the velocity observer starts there).
+    fn new(robot: &Robot, log: &'a Log, dt: Real, source: VelocitySource, start: usize) -> Result<Self, DetectError> {
         Ok(match source {
             VelocitySource::Measured => Velocity::Measured(log.qd.as_deref().ok_or(DetectError::NoVelocity)?),
             VelocitySource::Difference => Velocity::Difference,
@@ -167,7 +218,7 @@ impl<'a> Velocity<'a> {
                 let mut o =
                     VelocityObserver::new(VelocityObserverConfig::from_robot(robot, k0, dt, 0.0)).map_err(setup())?;
                 let mut qd0 = vec![0.0; robot.dof()];
-                difference(log, 0, &mut qd0);
+                difference(log, start, &mut qd0);
                 o.reset_to(&qd0).map_err(setup())?;
                 Velocity::Observer(Box::new(o))
             }

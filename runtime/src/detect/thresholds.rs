@@ -44,41 +44,62 @@ fn robust_band(mut samples: Vec<Real>) -> Real {
     MIN_THRESHOLD.max(med.abs() + 10.0 * 1.4826 * mad)
 }
 
-/// The upper median of `v` (sorted in place), 0 when empty.
+/// The upper median of `v` (reordered in place: the element that sorting would put at
+/// `len / 2`), 0 when empty.
 pub(super) fn median(v: &mut [Real]) -> Real {
-    v.sort_by(|a, b| a.total_cmp(b));
-    if v.is_empty() { 0.0 } else { v[v.len() / 2] }
+    if v.is_empty() {
+        return 0.0;
+    }
+    let mid = v.len() / 2;
+    *v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1
 }
 
-/// Per-sample, per-component flags the event stage works on.
+/// Per-sample, per-component flags the event stage works on, evaluated sample by sample (nothing
+/// is stored per sample but the velocity-based detector's own flags).
 #[derive(Clone, Debug, PartialEq)]
-pub(super) struct Flags {
-    /// `exceeded[k][i]`: component `i` beyond its threshold at sample `k`.
-    pub exceeded: Vec<Vec<bool>>,
-    /// `quiet[k][i]`: component `i` below half its threshold at sample `k` (with velocity-based
-    /// thresholds: within its band).
-    pub quiet: Vec<Vec<bool>>,
+pub(super) enum Flags<'a> {
+    /// `|r_i|` against the thresholds: exceeded beyond `ε_i`, quiet below `ε_i / 2`.
+    Thresholds {
+        /// The residuals.
+        trace: &'a Trace,
+        /// `ε_i`.
+        thresholds: &'a [Real],
+    },
+    /// The velocity-based detector's exceedance flags, sample-major (`n` per sample); quiet
+    /// means within the band.
+    Calibrated {
+        /// The flags.
+        exceeded: Vec<bool>,
+        /// Components per sample.
+        n: usize,
+    },
 }
 
-impl Flags {
+impl<'a> Flags<'a> {
     /// Flags of `trace` against `thresholds`, or the velocity-based detector's own exceedance
-    /// flags (`calibrated`) when given.
-    pub(super) fn new(trace: &Trace, thresholds: &[Real], calibrated: Option<Vec<Vec<bool>>>) -> Flags {
+    /// flags (`calibrated`, sample-major) when given.
+    pub(super) fn new(trace: &'a Trace, thresholds: &'a [Real], calibrated: Option<Vec<bool>>) -> Flags<'a> {
         match calibrated {
-            Some(exceeded) => {
-                let quiet = exceeded.iter().map(|f| f.iter().map(|&b| !b).collect()).collect();
-                Flags { exceeded, quiet }
+            Some(exceeded) => Flags::Calibrated { exceeded, n: thresholds.len() },
+            None => Flags::Thresholds { trace, thresholds },
+        }
+    }
+
+    /// The flags of sample `k`: `exceeded[i]` (component `i` beyond its threshold) and `quiet[i]`
+    /// (below half its threshold; with velocity-based thresholds: within its band).
+    pub(super) fn at(&self, k: usize, exceeded: &mut [bool], quiet: &mut [bool]) {
+        match self {
+            Flags::Thresholds { trace, thresholds } => {
+                for (i, (&v, &e)) in trace.r[k].iter().zip(thresholds.iter()).enumerate() {
+                    exceeded[i] = v.abs() > e;
+                    quiet[i] = v.abs() < 0.5 * e;
+                }
             }
-            None => {
-                // `test(|r_i|, ε_i)` on every sample and component.
-                let compare = |test: fn(Real, Real) -> bool| -> Vec<Vec<bool>> {
-                    trace
-                        .r
-                        .iter()
-                        .map(|r| r.iter().zip(thresholds).map(|(&v, &e)| test(v.abs(), e)).collect())
-                        .collect()
-                };
-                Flags { exceeded: compare(|v, e| v > e), quiet: compare(|v, e| v < 0.5 * e) }
+            Flags::Calibrated { exceeded: flags, n } => {
+                for (i, &b) in flags[k * n..(k + 1) * n].iter().enumerate() {
+                    exceeded[i] = b;
+                    quiet[i] = !b;
+                }
             }
         }
     }
@@ -105,7 +126,27 @@ mod tests {
     fn flags_compare_magnitudes_with_the_threshold_and_its_half() {
         let trace = Trace { t: vec![0.0, 1.0], r: vec![vec![0.3, -0.04], vec![-0.07, 0.2]], sigma: vec![] };
         let f = Flags::new(&trace, &[0.2, 0.1], None);
-        assert_eq!(f.exceeded, vec![vec![true, false], vec![false, true]]);
-        assert_eq!(f.quiet, vec![vec![false, true], vec![true, false]]);
+        let at = |f: &Flags, k| {
+            let (mut e, mut q) = ([false; 2], [false; 2]);
+            f.at(k, &mut e, &mut q);
+            (e, q)
+        };
+        assert_eq!(at(&f, 0), ([true, false], [false, true]));
+        assert_eq!(at(&f, 1), ([false, true], [true, false]));
+        let c = Flags::new(&trace, &[0.2, 0.1], Some(vec![false, true, true, true]));
+        assert_eq!(at(&c, 0), ([false, true], [true, false]));
+        assert_eq!(at(&c, 1), ([true, true], [false, false]));
+    }
+
+    #[test]
+    fn the_median_is_the_upper_middle_of_the_sorted_values() {
+        let cases: [Vec<Real>; 3] = [vec![3.0, -1.0, 2.0, 0.5], vec![5.0, 1.0, 4.0], vec![2.0, 2.0, -0.0, 0.0, 1.0]];
+        for v in cases {
+            let mut sorted = v.clone();
+            sorted.sort_by(|a, b| a.total_cmp(b));
+            let mut w = v.clone();
+            assert_eq!(median(&mut w).to_bits(), sorted[v.len() / 2].to_bits(), "{v:?}");
+        }
+        assert_eq!(median(&mut []), 0.0);
     }
 }
