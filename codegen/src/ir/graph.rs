@@ -3,6 +3,8 @@
 use std::collections::HashMap;
 use std::fmt;
 
+use super::memo::Memo;
+
 /// Index of a node in a [`Graph`]. Children always have smaller ids than their parents.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct ExprId(u32);
@@ -64,7 +66,7 @@ impl Node {
 #[derive(Clone, Debug, Default)]
 pub struct Graph {
     nodes: Vec<Node>,
-    memo: HashMap<Node, ExprId>,
+    memo: Memo,
     /// Variables each node depends on, as a bit set over `var index mod 128` (a superset when
     /// there are more than 128 variables; used only to skip work, never to decide a value).
     deps: Vec<u128>,
@@ -170,8 +172,21 @@ impl Graph {
         self.deps[e.index()] & (1u128 << (v.0 % 128)) != 0
     }
 
+    /// Frees the hash-consing table (a fifth of the graph's memory) once the expressions are
+    /// built (before emission: scheduling and printing only read the nodes). The graph stays fully
+    /// usable: the next construction rebuilds the table, so equal expressions still share a node.
+    pub fn release_memo(&mut self) {
+        self.memo = Memo::default();
+        self.nodes.shrink_to_fit();
+        self.deps.shrink_to_fit();
+    }
+
     fn intern(&mut self, n: Node) -> ExprId {
-        if let Some(&e) = self.memo.get(&n) {
+        if self.memo.len() != self.nodes.len() {
+            // Released by `release_memo`: every node is in the table otherwise.
+            self.memo = Memo::rebuild(&self.nodes);
+        }
+        if let Some(e) = self.memo.get(&self.nodes, &n) {
             return e;
         }
         let deps = match n {
@@ -183,7 +198,7 @@ impl Graph {
         let e = ExprId(self.nodes.len() as u32);
         self.nodes.push(n);
         self.deps.push(deps);
-        self.memo.insert(n, e);
+        self.memo.insert(&self.nodes, e);
         e
     }
 
@@ -503,6 +518,10 @@ mod tests {
         let s1 = g.add(a, x);
         let s2 = g.add(x, b);
         assert_eq!(s1, s2);
+        // Still shared after the table is released.
+        g.release_memo();
+        let len = g.len();
+        assert_eq!((g.mul(y, x), g.add(b, x), g.len()), (a, s1, len));
         for (i, n) in g.nodes().iter().enumerate() {
             assert!(n.children().all(|c| c.index() < i));
         }

@@ -11,6 +11,7 @@
 //! angle's trigonometric functions are computed once and shared.
 
 mod graph;
+mod memo;
 
 pub(crate) use graph::graph_id;
 pub use graph::{ExprId, Graph, Node, VarId};

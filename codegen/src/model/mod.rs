@@ -98,7 +98,8 @@ pub struct Derivation {
 /// Derives every quantity of `robot` (see the [module docs](self)), one step after the other on
 /// one graph, so that later steps share the earlier ones' subexpressions: the kinematics, the mass
 /// matrix, the energies and their gradients, Lagrange's equations, and (if selected) the
-/// Christoffel matrix.
+/// Christoffel matrix. The graph's hash-consing table is released at the end
+/// ([`Graph::release_memo`]), since emission only reads the expressions.
 pub fn derive(robot: &Robot, selection: Selection) -> Derivation {
     let n = robot.dof();
     let mut g = Graph::new();
@@ -133,6 +134,8 @@ pub fn derive(robot: &Robot, selection: Selection) -> Derivation {
         Vec::new()
     };
 
+    // The expressions are built: emission only reads them.
+    g.release_memo();
     Derivation {
         graph: g,
         n,
