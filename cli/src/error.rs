@@ -326,6 +326,23 @@ pub enum Error {
         /// The name given.
         name: String,
     },
+    /// The crate `resgen generate` would write is estimated beyond `--max-size` (checked from the
+    /// tree structure before anything is derived; see `resgen_codegen::estimate`).
+    #[error(
+        "robot \"{robot}\" ({dof} DoF): the generated src/lib.rs is estimated at {estimate_mb:.0} MB, beyond the limit of {limit_mb} MB (--max-size); generating it would take about {memory_gb:.1} GB of memory and the crate would take too long to compile. Lock joints (--lock NAME=VALUE) to reduce the DoF, use the numeric runtime (resgen-runtime, the default backend of eval, detect and simulate) instead of generated code, or raise --max-size to generate anyway"
+    )]
+    TooLarge {
+        /// The robot's name.
+        robot: String,
+        /// Its DoF.
+        dof: usize,
+        /// Estimated size of `src/lib.rs` (MB).
+        estimate_mb: f64,
+        /// The limit (MB).
+        limit_mb: u64,
+        /// Estimated peak memory of the generation (GB).
+        memory_gb: f64,
+    },
     /// The output directory of `resgen generate` cannot be created.
     #[error("{}: cannot create the output directory: {source}", path.display())]
     OutputDir {

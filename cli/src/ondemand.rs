@@ -31,6 +31,7 @@ use resgen_runtime::parse::LoadOptions;
 
 use crate::commands::generate::{relative, runtime_dir, workspace_root, write_crate};
 use crate::error::Error;
+use resgen_codegen::estimate::GENERATED_SIZE_LIMIT;
 
 /// `src/main.rs` of the evaluation program; `robot` is the generated crate.
 const MAIN_RS: &str = r#"//! Written by `resgen eval --backend generated`: evaluates the generated code of one robot at the
@@ -213,7 +214,7 @@ pub fn build(robot: &Robot, robot_file: &Path, options: &LoadOptions) -> Result<
     let eval_dir = dir.join("eval");
     let file_name = robot_file.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
     let label = resgen_codegen::source_label(&file_name, &options.locks);
-    let written = write_crate(robot, &robot_dir, label, None, Some(true))?;
+    let written = write_crate(robot, &robot_dir, label, None, Some(true), GENERATED_SIZE_LIMIT / 1_000_000)?;
 
     std::fs::create_dir_all(eval_dir.join("src"))
         .map_err(|source| Error::CacheDir { path: eval_dir.clone(), source })?;

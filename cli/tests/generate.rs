@@ -140,3 +140,40 @@ fn info_ops_lists_every_dynamics_function_and_the_kinematics() {
     let plain = resgen(&["info", "robots/ur5.urdf"]);
     assert!(!String::from_utf8_lossy(&plain.stdout).contains("operations of the generated functions"));
 }
+
+/// A DH table of `n` revolute links with mass (a serial chain of `n` DoF).
+fn dh_chain(n: usize) -> String {
+    let mut s = format!("name = \"chain{n}\"\nconvention = \"standard\"\ngravity = [0.0, 0.0, -9.81]\n");
+    for i in 0..n {
+        s.push_str(&format!(
+            "\n[[link]]\nname = \"link{i}\"\njoint = \"revolute\"\na = 0.1\nalpha = 0.3\nd = 0.05\ntheta = 0.0\noffset = 0.0\nmass = 1.0\ncom = [0.05, 0.0, 0.0]\ninertia = [0.01, 0.01, 0.01, 0.0, 0.0, 0.0]\n"
+        ));
+    }
+    s
+}
+
+#[test]
+fn generate_refuses_a_crate_estimated_beyond_the_size_limit_before_deriving() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let robot = tmp.path().join("chain200.toml");
+    std::fs::write(&robot, dh_chain(200)).expect("write");
+    let out_dir = tmp.path().join("chain200");
+    let args = ["generate".as_ref(), robot.as_os_str(), "--out".as_ref(), out_dir.as_os_str()];
+    let start = std::time::Instant::now();
+    let out = resgen(&args);
+    // The guard trips on the tree structure: a derivation of 200 DoF would take minutes.
+    assert!(start.elapsed().as_secs() < 20, "took {:?}", start.elapsed());
+    fails(
+        &out,
+        &["chain200", "200 DoF", "estimated at", "beyond the limit of 64 MB", "--max-size", "--lock", "runtime"],
+    );
+    assert!(!out_dir.exists(), "nothing is written when the guard trips");
+
+    // A lower limit refuses a smaller robot too; the limit is the one given.
+    let small = tmp.path().join("chain3.toml");
+    std::fs::write(&small, dh_chain(3)).expect("write");
+    let small_out = tmp.path().join("chain3");
+    let small_args = ["generate".as_ref(), small.as_os_str(), "--out".as_ref(), small_out.as_os_str()];
+    ok(&resgen(&small_args));
+    fails(&resgen(&[&small_args[..], &["--max-size".as_ref(), "0".as_ref()]].concat()), &["beyond the limit of 0 MB"]);
+}

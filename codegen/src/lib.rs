@@ -13,7 +13,8 @@
 //! The entry points are [`generate`] (one robot's crate in memory, then
 //! [`GeneratedCrate::write_to`] a directory: what `resgen generate` does) and [`Builder`] (modules
 //! for `include!` from a build script: the [tutorial](#tutorial-dynamics-generated-in-buildrs)
-//! below). Errors are [`CodegenError`]s.
+//! below). Errors are [`CodegenError`]s. [`estimate`] tells the size of a robot's crate before it
+//! is generated (the guard `resgen generate` applies).
 //!
 //! # Generating a crate
 //!
@@ -168,6 +169,7 @@
 mod builder;
 pub mod emit;
 mod error;
+pub mod estimate;
 mod generated;
 pub mod ir;
 pub mod model;

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::Args;
+use resgen_codegen::estimate::{GENERATED_SIZE_LIMIT, GENERATED_SIZE_WARNING, estimate};
 use resgen_codegen::{CrateOptions, GeneratedCrate, WrittenFiles, source_label};
 use resgen_runtime::Robot;
 use resgen_runtime::spatial::Real;
@@ -30,6 +31,10 @@ pub struct GenerateArgs {
     /// Package name (default: resgen-<DIR's name with '_' as '-'>).
     #[arg(long, value_name = "PACKAGE")]
     pub name: Option<String>,
+    /// Largest estimated size of src/lib.rs to generate (MB); the estimate comes from the robot's
+    /// tree structure, before anything is derived (a warning is printed beyond 16 MB).
+    #[arg(long, value_name = "MB", default_value_t = GENERATED_SIZE_LIMIT / 1_000_000)]
+    pub max_size: u64,
 }
 
 /// `resgen generate`: loads the robot (warnings on stderr), writes its crate and prints the
@@ -39,7 +44,7 @@ pub struct GenerateArgs {
 /// As [`summary`].
 pub fn run(args: &GenerateArgs) -> Result<(), Error> {
     let robot = args.robot.load()?;
-    let text = summary(&robot, &args.robot.robot, &args.robot.locks, &args.out, args.name.as_deref())?;
+    let text = summary(&robot, &args.robot.robot, &args.robot.locks, &args.out, args.name.as_deref(), args.max_size)?;
     eprint!("{text}");
     Ok(())
 }
@@ -123,18 +128,50 @@ pub struct Written {
     pub seconds: f64,
 }
 
-/// Generates `robot`'s crate into `dir` (created if needed) with the given options; `standalone`
-/// and `runtime_path` are filled in from `dir` when `None`.
+/// Checks the estimated size of `robot`'s crate against `max_mb` (MB) before anything is derived,
+/// and prints a warning on stderr beyond [`GENERATED_SIZE_WARNING`].
 ///
 /// # Errors
-/// When the directory cannot be created or written, or the workspace paths are unavailable.
+/// [`Error::TooLarge`] beyond the limit.
+pub fn check_size(robot: &Robot, max_mb: u64) -> Result<(), Error> {
+    let e = estimate(robot);
+    let mb = e.lib_rs_bytes as f64 / 1e6;
+    if e.lib_rs_bytes > max_mb.saturating_mul(1_000_000) {
+        return Err(Error::TooLarge {
+            robot: robot.name().to_string(),
+            dof: robot.dof(),
+            estimate_mb: mb,
+            limit_mb: max_mb,
+            memory_gb: e.memory_bytes as f64 / 1e9,
+        });
+    }
+    if e.lib_rs_bytes > GENERATED_SIZE_WARNING {
+        eprintln!(
+            "warning: robot \"{}\" ({} DoF): the generated src/lib.rs is estimated at {mb:.0} MB; generation takes about {:.1} GB of memory and compiling the crate takes minutes",
+            robot.name(),
+            robot.dof(),
+            e.memory_bytes as f64 / 1e9,
+        );
+    }
+    Ok(())
+}
+
+/// Generates `robot`'s crate into `dir` (created if needed) with the given options; `standalone`
+/// and `runtime_path` are filled in from `dir` when `None`. The size is checked first
+/// ([`check_size`], limit `max_mb` MB).
+///
+/// # Errors
+/// When the crate is estimated beyond the limit, the directory cannot be created or written, or
+/// the workspace paths are unavailable.
 pub fn write_crate(
     robot: &Robot,
     dir: &Path,
     label: String,
     package: Option<String>,
     standalone: Option<bool>,
+    max_mb: u64,
 ) -> Result<Written, Error> {
+    check_size(robot, max_mb)?;
     std::fs::create_dir_all(dir).map_err(|source| Error::OutputDir { path: dir.to_path_buf(), source })?;
     let out = std::fs::canonicalize(dir).map_err(|source| Error::Resolve { path: dir.to_path_buf(), source })?;
     let runtime_path = relative(&runtime_dir()?, &out)?;
@@ -154,7 +191,8 @@ pub fn write_crate(
     Ok(Written { krate, files, seconds })
 }
 
-/// Writes the crate and returns the summary for stderr (one line, then the op-count table).
+/// Writes the crate (estimated at most `max_mb` MB) and returns the summary for stderr (one line,
+/// then the op-count table).
 ///
 /// # Errors
 /// As [`write_crate`], and for an invalid `--name`.
@@ -164,11 +202,12 @@ pub fn summary(
     locks: &[(String, Real)],
     out: &Path,
     name: Option<&str>,
+    max_mb: u64,
 ) -> Result<String, Error> {
     if let Some(n) = name {
         check_package(n)?;
     }
-    let w = write_crate(robot, out, label(robot_file, locks), name.map(String::from), None)?;
+    let w = write_crate(robot, out, label(robot_file, locks), name.map(String::from), None, max_mb)?;
     let state = |changed: bool| if changed { "written" } else { "unchanged" };
     let mut text = format!(
         "generated {} ({} DoF, package {}) in {}: Cargo.toml {}, src/lib.rs {}; {:.2} s\n",
