@@ -88,63 +88,15 @@ impl Log {
     /// A header that is not `t,q1..qn[,qd1..qdn],tau1..taun`, a row with the wrong number of
     /// fields, a field that is not a finite number, or times that do not increase.
     pub fn parse(text: &str, file: &str, n: usize) -> Result<Log, LogError> {
-        let fmt = |line: usize, message: String| LogError::Format { file: file.into(), line, message };
         let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
         let Some((_, header)) = lines.next() else {
-            return Err(fmt(1, "the log is empty; expected a header row t,q1..qn,qd1..qdn,tau1..taun".into()));
+            return Err(Parser::empty(file));
         };
-        let cols: Vec<String> = header.split(',').map(|c| c.trim().to_ascii_lowercase()).collect();
-        let names = |p: &str| (1..=n).map(|i| format!("{p}{i}")).collect::<Vec<_>>();
-        let with_qd: Vec<String> =
-            std::iter::once("t".to_string()).chain(names("q")).chain(names("qd")).chain(names("tau")).collect();
-        let without: Vec<String> = std::iter::once("t".to_string()).chain(names("q")).chain(names("tau")).collect();
-        let has_qd = if cols == with_qd {
-            true
-        } else if cols == without {
-            false
-        } else {
-            return Err(fmt(
-                1,
-                format!(
-                    "header `{}` does not match the robot's {n} joints; expected `{}` (or without the qd columns)",
-                    header.trim(),
-                    with_qd.join(",")
-                ),
-            ));
-        };
-        let width = cols.len();
-        let mut log = Log { qd: has_qd.then(Vec::new), ..Log::default() };
+        let mut p = Parser::new(header, file, n)?;
         for (idx, line) in lines {
-            let lineno = idx + 1;
-            let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-            if fields.len() != width {
-                return Err(fmt(lineno, format!("{} fields, expected {width} (as in the header)", fields.len())));
-            }
-            let mut v = Vec::with_capacity(width);
-            for (k, f) in fields.iter().enumerate() {
-                match f.parse::<Real>() {
-                    Ok(x) if x.is_finite() => v.push(x),
-                    _ => return Err(fmt(lineno, format!("column `{}`: `{f}` is not a finite number", cols[k]))),
-                }
-            }
-            if let Some(&last) = log.t.last()
-                && v[0] <= last
-            {
-                return Err(fmt(lineno, format!("time {} does not increase (previous {last})", v[0])));
-            }
-            log.t.push(v[0]);
-            log.q.push(v[1..1 + n].to_vec());
-            let mut at = 1 + n;
-            if let Some(qd) = &mut log.qd {
-                qd.push(v[at..at + n].to_vec());
-                at += n;
-            }
-            log.tau.push(v[at..at + n].to_vec());
+            p.row(idx + 1, line)?;
         }
-        if log.t.is_empty() {
-            return Err(fmt(1, "the log has a header but no samples".into()));
-        }
-        Ok(log)
+        p.finish()
     }
 
     /// Reads a CSV log file.
@@ -152,10 +104,28 @@ impl Log {
     /// # Errors
     /// As [`Log::parse`], or when the file cannot be read.
     pub fn read(path: impl AsRef<Path>, n: usize) -> Result<Log, LogError> {
+        use std::io::BufRead;
         let file = path.as_ref().display().to_string();
-        let text =
-            std::fs::read_to_string(path.as_ref()).map_err(|source| LogError::Io { file: file.clone(), source })?;
-        Log::parse(&text, &file, n)
+        let io = |source| LogError::Io { file: file.clone(), source };
+        // Line by line: the text is never held whole next to the samples parsed from it.
+        let mut reader = std::io::BufReader::new(std::fs::File::open(path.as_ref()).map_err(io)?);
+        let (mut line, mut lineno, mut parser) = (String::new(), 0, None);
+        loop {
+            line.clear();
+            if reader.read_line(&mut line).map_err(io)? == 0 {
+                break;
+            }
+            lineno += 1;
+            let l = line.strip_suffix('\n').map_or(line.as_str(), |l| l.strip_suffix('\r').unwrap_or(l));
+            if l.trim().is_empty() {
+                continue;
+            }
+            match &mut parser {
+                None => parser = Some(Parser::new(l, &file, n)?),
+                Some(p) => p.row(lineno, l)?,
+            }
+        }
+        parser.ok_or_else(|| Parser::empty(&file))?.finish()
     }
 
     /// CSV text of the log (shortest round-trip number formatting).
@@ -182,9 +152,112 @@ impl Log {
     }
 }
 
+/// The CSV parser of [`Log::parse`] and [`Log::read`], fed one non-blank line at a time.
+struct Parser<'f> {
+    file: &'f str,
+    n: usize,
+    cols: Vec<String>,
+    log: Log,
+}
+
+impl<'f> Parser<'f> {
+    /// A format error at `line` of `file`.
+    fn fmt(file: &str, line: usize, message: String) -> LogError {
+        LogError::Format { file: file.into(), line, message }
+    }
+
+    /// The error for a log without a header.
+    fn empty(file: &str) -> LogError {
+        Self::fmt(file, 1, "the log is empty; expected a header row t,q1..qn,qd1..qdn,tau1..taun".into())
+    }
+
+    /// A parser for the columns of `header`.
+    fn new(header: &str, file: &'f str, n: usize) -> Result<Self, LogError> {
+        let fmt = |line: usize, message: String| Self::fmt(file, line, message);
+        let cols: Vec<String> = header.split(',').map(|c| c.trim().to_ascii_lowercase()).collect();
+        let names = |p: &str| (1..=n).map(|i| format!("{p}{i}")).collect::<Vec<_>>();
+        let with_qd: Vec<String> =
+            std::iter::once("t".to_string()).chain(names("q")).chain(names("qd")).chain(names("tau")).collect();
+        let without: Vec<String> = std::iter::once("t".to_string()).chain(names("q")).chain(names("tau")).collect();
+        let has_qd = if cols == with_qd {
+            true
+        } else if cols == without {
+            false
+        } else {
+            return Err(fmt(
+                1,
+                format!(
+                    "header `{}` does not match the robot's {n} joints; expected `{}` (or without the qd columns)",
+                    header.trim(),
+                    with_qd.join(",")
+                ),
+            ));
+        };
+        Ok(Parser { file, n, cols, log: Log { qd: has_qd.then(Vec::new), ..Log::default() } })
+    }
+
+    /// Parses line `lineno` (1-based) into a sample.
+    fn row(&mut self, lineno: usize, line: &str) -> Result<(), LogError> {
+        let (file, n, width, cols, log) = (self.file, self.n, self.cols.len(), &self.cols, &mut self.log);
+        let fmt = |line: usize, message: String| Self::fmt(file, line, message);
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != width {
+            return Err(fmt(lineno, format!("{} fields, expected {width} (as in the header)", fields.len())));
+        }
+        let mut v = Vec::with_capacity(width);
+        for (k, f) in fields.iter().enumerate() {
+            match f.parse::<Real>() {
+                Ok(x) if x.is_finite() => v.push(x),
+                _ => return Err(fmt(lineno, format!("column `{}`: `{f}` is not a finite number", cols[k]))),
+            }
+        }
+        if let Some(&last) = log.t.last()
+            && v[0] <= last
+        {
+            return Err(fmt(lineno, format!("time {} does not increase (previous {last})", v[0])));
+        }
+        log.t.push(v[0]);
+        log.q.push(v[1..1 + n].to_vec());
+        let mut at = 1 + n;
+        if let Some(qd) = &mut log.qd {
+            qd.push(v[at..at + n].to_vec());
+            at += n;
+        }
+        log.tau.push(v[at..at + n].to_vec());
+        Ok(())
+    }
+
+    /// The log parsed so far.
+    fn finish(self) -> Result<Log, LogError> {
+        if self.log.t.is_empty() {
+            return Err(Self::fmt(self.file, 1, "the log has a header but no samples".into()));
+        }
+        Ok(self.log)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reading_a_file_line_by_line_parses_as_the_whole_text_does() {
+        let path = std::env::temp_dir().join(format!("resgen-log-read-{}.csv", std::process::id()));
+        let text = "t,q1,tau1\r\n\n0,1,2\r\n  \n0.001,1.5,-2\n";
+        std::fs::write(&path, text).unwrap();
+        assert_eq!(Log::read(&path, 1).unwrap(), Log::parse(text, &path.display().to_string(), 1).unwrap());
+        let bad = "t,q1,tau1\n\n0,1,2\n0.001,x,2\n";
+        std::fs::write(&path, bad).unwrap();
+        let e = Log::read(&path, 1).unwrap_err().to_string();
+        assert_eq!(e, Log::parse(bad, &path.display().to_string(), 1).unwrap_err().to_string());
+        assert!(e.contains(":4") && e.contains("`q1`"), "{e}");
+        for empty in ["", "\n \n", "t,q1,tau1\n"] {
+            std::fs::write(&path, empty).unwrap();
+            let e = Log::read(&path, 1).unwrap_err().to_string();
+            assert_eq!(e, Log::parse(empty, &path.display().to_string(), 1).unwrap_err().to_string());
+        }
+        std::fs::remove_file(&path).unwrap();
+    }
 
     #[test]
     fn round_trip_and_errors() {
