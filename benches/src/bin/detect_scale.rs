@@ -10,9 +10,9 @@
 //! ```
 //!
 //! Stages: reading the CSV (`Log::read`); `detect` with the default options (the model choice
-//! runs the residual for every friction × torque-timing candidate); `detect` with the chosen
-//! candidate given (no choice to make); the same with the thresholds it derived given (no
-//! threshold derivation); one bare momentum-residual run over the log. The differences between
+//! compares every friction × torque-timing candidate, on stretches of a log beyond 20 000
+//! samples); `detect` with the chosen candidate given (no choice to make); the same with the
+//! thresholds it derived given (no threshold derivation); one bare momentum-residual run over the log. The differences between
 //! the rows are the cost of each stage. Heap is counted by a counting allocator
 //! (`allocation-counter`): the peak of live bytes during the stage, beyond what was live before.
 

@@ -7,7 +7,9 @@
 //!    over every sample for each friction × torque-timing combination the options leave open, and
 //!    the one with the smaller residuals is kept (`residuals` runs one configuration: velocity
 //!    from the log, by central differences of the positions or from the velocity observer;
-//!    optionally the energy residual and a low-bandwidth residual).
+//!    optionally the energy residual and a low-bandwidth residual). On a log longer than
+//!    20 000 samples the candidates are compared on ten stretches of it (20 000 samples in all)
+//!    and only the chosen one runs over the whole log.
 //! 2. **Thresholds** (`thresholds`): given by the user or, by default, derived from the log
 //!    itself; per-sample exceedance and quiet flags.
 //! 3. **Events** (`events`): an event starts at the first sample where a residual component
@@ -25,6 +27,18 @@
 //! robust estimate of the residual's collision-free noise band (contacts occupy a minority of the
 //! samples, so they barely move the median and the MAD); `ε_min` is 0.1 N·m (0.1 N for
 //! prismatic joints).
+//!
+//! # Limits on long logs
+//!
+//! The stages need the whole residual (thresholds are medians over the log, events look back to
+//! their onset), so the log and one residual trace are held in memory: about 380 bytes per sample
+//! for a 7-DoF robot (the log's positions, velocities and torques, and the residual; the flags are
+//! evaluated sample by sample, not stored), growing linearly with the DoF. A 10⁶-sample log
+//! (1000 s at 1 kHz) of the Panda takes 0.38 GB and 18 s of CPU with the default options
+//! (about 18 µs per sample: one residual run, plus the model choice's fixed cost); memory is the
+//! limit, at roughly 2.5 million samples per GB. Split longer logs (or logs on small machines)
+//! into pieces that overlap by a few seconds. `benches/src/bin/detect_scale.rs` measures each
+//! stage.
 //!
 //! Indices are 0-based throughout (body `i` is moved by joint `i`); only the JSON form of an
 //! [`Event`] counts links from 1, as the papers do.
