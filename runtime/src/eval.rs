@@ -28,6 +28,19 @@ pub struct Samples {
     pub samples: Vec<State>,
 }
 
+impl Samples {
+    /// Parses a samples file's JSON text (other keys are ignored, so a reference file is a samples
+    /// file too); a leading byte-order mark is skipped. The lengths and values of the states are
+    /// checked against the robot by [`report`].
+    ///
+    /// # Errors
+    /// When the text is not JSON of the shape `{"samples": [{"q": [..], "qd": [..], "qdd": [..]}, ..]}`
+    /// (serde_json's message has the line and column).
+    pub fn from_json(text: &str) -> Result<Samples, serde_json::Error> {
+        serde_json::from_str(crate::input::strip_bom(text))
+    }
+}
+
 /// Every quantity at one state (field names as in the reference files).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[allow(non_snake_case)]

@@ -7,6 +7,7 @@
 //! | [`spatial`] | the 6D (spatial) algebra the algorithms are written in; `Real = f64` | core |
 //! | [`model`] | [`Robot`], an immutable kinematic tree, and [`model::RobotBuilder`] that validates a description into one | core |
 //! | [`error`] | [`ModelError`] (model building and parsing) and [`Warning`] | core |
+//! | [`input`] | reading input files: regular files only, a size limit per kind, the byte-order mark | core |
 //! | [`parse`] | [`parse::load`]: a robot file by extension (URDF, DH/MDH TOML, openSYMORO `.par`) | core; one feature per format |
 //! | [`algorithms`] | forward kinematics, Jacobians, RNEA, CRBA, the Christoffel-form Coriolis matrix, gravity and energies, on preallocated [`Data`] | core |
 //! | [`dynamics`] | the [`Dynamics`] interface, its errors and argument checks, and [`RuntimeDynamics`] on the algorithms | core |
@@ -76,6 +77,7 @@ pub mod dynamics;
 pub mod error;
 #[cfg(feature = "io")]
 pub mod eval;
+pub mod input;
 #[cfg(feature = "io")]
 pub mod io;
 pub mod model;

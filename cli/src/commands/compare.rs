@@ -12,12 +12,12 @@
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use resgen_runtime::Robot;
 use resgen_runtime::eval::{Report, Samples, State, report};
 use resgen_runtime::parse::LoadOptions;
 use resgen_runtime::rng::SplitMix64;
 use resgen_runtime::sample_models::random_state;
 use resgen_runtime::spatial::Real;
+use resgen_runtime::{Robot, input};
 use serde_json::Value;
 
 use crate::error::{Error, Mismatch};
@@ -97,15 +97,17 @@ impl Reference {
     /// Reads a reference file.
     ///
     /// # Errors
-    /// When it cannot be read or is not JSON with a `samples` array.
+    /// When it cannot be read (also when it is not a regular file or is over the size limit of
+    /// [`resgen_runtime::input`]) or is not JSON with a `samples` array (a leading byte-order mark
+    /// is skipped).
     pub fn read(path: &Path) -> Result<Reference, Error> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+        let text = input::read_text(path, input::Kind::Reference).map_err(|source| Error::Read {
             path: path.to_path_buf(),
             what: "reference file",
             source,
         })?;
-        let value: Value = serde_json::from_str(&text).map_err(|source| Error::Json {
+        let value: Value = serde_json::from_str(input::strip_bom(&text)).map_err(|source| Error::Json {
             path: path.to_path_buf(),
             what: "reference file",
             source,

@@ -8,9 +8,9 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
-use resgen_runtime::Robot;
 use resgen_runtime::eval::{Evaluation, Report, Samples, report};
 use resgen_runtime::spatial::Real;
+use resgen_runtime::{Robot, input};
 use serde_json::Value;
 
 use crate::error::{Error, StateError};
@@ -68,17 +68,18 @@ fn generated_json(args: &EvalArgs, robot: &Robot) -> Result<String, Error> {
 /// Reads the samples file at `path` and checks it against `robot`.
 ///
 /// # Errors
-/// When the file cannot be read or parsed, or when a state's vectors do not have the robot's number
+/// When the file cannot be read (also when it is not a regular file or is over the size limit of
+/// [`resgen_runtime::input`]) or parsed (a leading byte-order mark is skipped), or when a state's vectors do not have the robot's number
 /// of degrees of freedom or hold a non-finite value. Each message names the file and, where it
 /// applies, the sample (`samples[i]`, 0-based).
 pub fn read_samples(robot: &Robot, path: &Path) -> Result<Samples, Error> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+    let text = input::read_text(path, input::Kind::Samples).map_err(|source| Error::Read {
         path: path.to_path_buf(),
         what: "samples file",
         source,
     })?;
-    let samples: Samples =
-        serde_json::from_str(&text).map_err(|source| Error::SamplesJson { path: path.to_path_buf(), source })?;
+    let samples =
+        Samples::from_json(&text).map_err(|source| Error::SamplesJson { path: path.to_path_buf(), source })?;
     check(robot, &samples).map_err(|source| Error::States { file: path.display().to_string(), source })?;
     Ok(samples)
 }

@@ -34,8 +34,9 @@ pub const FILE_VERSION: u64 = 1;
 pub enum CalibrationFileError {
     /// The file could not be read or written.
     ///
-    /// Occurs for a missing file, a directory that does not exist or a permission problem; the
-    /// message names the file.
+    /// Occurs for a missing file, a directory that does not exist or a permission problem, a path
+    /// that is not a regular file (a FIFO, a device) and a file over the size limit
+    /// ([`crate::input`]); the message names the file.
     #[error("{file}: {source}")]
     Io {
         /// The file.
@@ -150,22 +151,25 @@ pub fn write(th: &VelocityThresholds, path: impl AsRef<Path>) -> Result<(), Cali
 /// Reads thresholds written by [`write()`].
 ///
 /// # Errors
-/// The file cannot be read, is not JSON, or a field is missing, unknown, of the wrong type or
+/// The file cannot be read (also when it is not a regular file or is larger than
+/// [`Kind::Thresholds`](crate::input::Kind::Thresholds)'s limit, see [`crate::input`]), is not
+/// JSON, or a field is missing, unknown, of the wrong type or
 /// out of range (the error names the file and the field, e.g. `joints[1].bins[4].upper`).
 pub fn read(path: impl AsRef<Path>) -> Result<VelocityThresholds, CalibrationFileError> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    let text =
-        std::fs::read_to_string(path).map_err(|source| CalibrationFileError::Io { file: file.clone(), source })?;
+    let text = crate::input::read_text(path, crate::input::Kind::Thresholds)
+        .map_err(|source| CalibrationFileError::Io { file: file.clone(), source })?;
     parse(&text, &file)
 }
 
-/// Parses thresholds from JSON text; `file` names the source in errors.
+/// Parses thresholds from JSON text; `file` names the source in errors. A leading byte-order mark
+/// is skipped.
 ///
 /// # Errors
 /// As [`read`].
 pub fn parse(text: &str, file: &str) -> Result<VelocityThresholds, CalibrationFileError> {
-    let root: Value = serde_json::from_str(text)
+    let root: Value = serde_json::from_str(crate::input::strip_bom(text))
         .map_err(|e| CalibrationFileError::Json { file: file.into(), message: e.to_string() })?;
     Reader { file }.thresholds(&root)
 }

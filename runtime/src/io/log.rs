@@ -25,6 +25,9 @@ pub struct Log {
 #[non_exhaustive]
 pub enum LogError {
     /// The file could not be read or written.
+    ///
+    /// Occurs for a missing file, a permission problem, a path that is not a regular file (a FIFO,
+    /// a device) and a file over the size limit ([`crate::input`]); the message names the file.
     #[error("{file}: {source}")]
     Io {
         /// The file.
@@ -86,8 +89,10 @@ impl Log {
     ///
     /// # Errors
     /// A header that is not `t,q1..qn[,qd1..qdn],tau1..taun`, a row with the wrong number of
-    /// fields, a field that is not a finite number, or times that do not increase.
+    /// fields, a field that is not a finite number, or times that do not increase. A leading
+    /// byte-order mark is skipped.
     pub fn parse(text: &str, file: &str, n: usize) -> Result<Log, LogError> {
+        let text = crate::input::strip_bom(text);
         let fmt = |line: usize, message: String| LogError::Format { file: file.into(), line, message };
         let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
         let Some((_, header)) = lines.next() else {
@@ -150,11 +155,12 @@ impl Log {
     /// Reads a CSV log file.
     ///
     /// # Errors
-    /// As [`Log::parse`], or when the file cannot be read.
+    /// As [`Log::parse`], or when the file cannot be read, is not a regular file or is larger than
+    /// [`Kind::Log`](crate::input::Kind::Log)'s limit (see [`crate::input`]).
     pub fn read(path: impl AsRef<Path>, n: usize) -> Result<Log, LogError> {
         let file = path.as_ref().display().to_string();
-        let text =
-            std::fs::read_to_string(path.as_ref()).map_err(|source| LogError::Io { file: file.clone(), source })?;
+        let text = crate::input::read_text(path.as_ref(), crate::input::Kind::Log)
+            .map_err(|source| LogError::Io { file: file.clone(), source })?;
         Log::parse(&text, &file, n)
     }
 

@@ -121,10 +121,10 @@ pub const BASE_LINK: &str = "base";
 ///
 /// # Errors
 /// TOML syntax errors and unknown or missing keys (with line and column), and the model errors of
-/// [`RobotBuilder::build`] when built.
+/// [`RobotBuilder::build`] when built. A leading byte-order mark is skipped.
 pub fn description_from_str(text: &str, file: &str) -> Result<RobotBuilder, ModelError> {
-    let table: Table =
-        toml::from_str(text).map_err(|e| ModelError::Syntax { file: file.into(), message: e.to_string() })?;
+    let table: Table = toml::from_str(crate::input::strip_bom(text))
+        .map_err(|e| ModelError::Syntax { file: file.into(), message: e.to_string() })?;
     if table.link.is_empty() {
         return Err(ModelError::invalid(
             file,

@@ -36,11 +36,14 @@ pub struct LoadOptions {
 /// Reads a robot file into a description, choosing the parser by extension.
 ///
 /// # Errors
-/// When the file cannot be read, its extension is unknown, or the parser rejects it.
+/// When the file cannot be read (also when it is not a regular file or is larger than
+/// [`Kind::Robot`](crate::input::Kind::Robot)'s limit, see [`crate::input`]), its extension is
+/// unknown, or the parser rejects it.
 pub fn load_description(path: impl AsRef<Path>, options: &LoadOptions) -> Result<RobotBuilder, ModelError> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io { file: file.clone(), source })?;
+    let text = crate::input::read_text(path, crate::input::Kind::Robot)
+        .map_err(|source| ModelError::Io { file: file.clone(), source })?;
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let Some(format) = Format::of_extension(ext.as_deref()) else {
         return Err(ModelError::UnknownFormat { file });

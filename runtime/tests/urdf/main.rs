@@ -6,6 +6,7 @@
 
 mod errors;
 mod mutation;
+mod robustness;
 mod tree;
 
 use proptest::prelude::*;

@@ -64,8 +64,9 @@ pub const MAX_LINKS: usize = 1000;
 /// numbers), with line and column; [`ModelError::Invalid`] naming the key and 1-based index for a
 /// symbol without a value, wrong list lengths, unsupported structures (closed loops, floating or
 /// mobile bases, moving base) and invalid numbers; and, when built, the errors of
-/// [`RobotBuilder::build`].
+/// [`RobotBuilder::build`]. A leading byte-order mark is skipped.
 pub fn description_from_str(text: &str, file: &str, params: &[(String, Real)]) -> Result<RobotBuilder, ModelError> {
+    let text = crate::input::strip_bom(text);
     let params = param_values(file, params)?;
     let lexed = lex::lex(text, file)?;
     let statements = syntax::statements(text, file, &lexed.tokens, &params)?;

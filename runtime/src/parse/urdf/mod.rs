@@ -5,7 +5,8 @@
 //! The text is read twice:
 //!
 //! 1. a [`roxmltree`] pass (module `outline`, with the element readers of `xml`) checks that the
-//!    file is well-formed XML with a `<robot>` root, checks the structure of every `<link>` and
+//!    file is well-formed XML with a `<robot>` root, nested at most [`MAX_DEPTH`] levels deep
+//!    (roxmltree parses without recursion; `urdf-rs` does not), checks the structure of every `<link>` and
 //!    `<joint>` and every number resgen reads (with the line of the element at fault), and records
 //!    what `urdf-rs` hides: whether `<inertial>`, `<axis>` and `<limit>` are present and which
 //!    `<limit>` attributes are given;
@@ -27,7 +28,7 @@
 //!   builder; `floating`, `planar` and `spherical` joints are rejected (resgen models fixed-base
 //!   robots with 1-DoF joints);
 //! * `revolute` and `prismatic` joints must have a `<limit>` (as urdfdom requires): its `lower` and
-//!   `upper` become [`Limits`], `effort` and `velocity` when given and finite; continuous joints
+//!   `upper` become [`Limits`], `effort` and `velocity` (≥ 0) when given and finite; continuous joints
 //!   have no limits; `<dynamics damping friction>` become [`Drive::viscous_friction`] and
 //!   [`Drive::coulomb_friction`]; `<mimic>` is ignored with a warning (the joint stays an
 //!   independent degree of freedom);
@@ -47,6 +48,8 @@ mod convert;
 mod outline;
 mod xml;
 
+pub use outline::MAX_DEPTH;
+
 use crate::model::{ChildOrder, RobotBuilder};
 use crate::parse::common::default_name;
 use crate::{ModelError, Robot};
@@ -57,12 +60,13 @@ use crate::{ModelError, Robot};
 ///
 /// # Errors
 /// [`ModelError::Syntax`] for an empty file, XML that is not well-formed (with line and column) and
-/// data `urdf-rs` rejects; [`ModelError::Invalid`] for a root element other than `<robot>`, an
+/// data `urdf-rs` rejects; [`ModelError::Invalid`] for elements nested deeper than [`MAX_DEPTH`], a
+/// negative `effort` or `velocity` limit, a root element other than `<robot>`, an
 /// unexpanded xacro file, a missing or malformed required element or attribute, a number that is
 /// malformed or not finite, a revolute or prismatic joint without `<limit>`, and `floating`,
 /// `planar`, `spherical` or unknown joint types. Each names the element and its line.
 pub fn description_from_str(text: &str, file: &str) -> Result<RobotBuilder, ModelError> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let text = crate::input::strip_bom(text);
     let outline = outline::Outline::read(text, file)?;
     let urdf = urdf_rs::read_from_string(text)
         .map_err(|e| ModelError::Syntax { file: file.into(), message: format!("not a valid URDF: {e}") })?;

@@ -40,13 +40,18 @@ pub(super) struct Outline {
 
 const JOINT_TYPES: &str = "revolute, continuous, prismatic or fixed";
 
+/// Deepest element nesting accepted (`<robot>` is level 1). A URDF is 4 to 5 levels deep
+/// (`<robot><link><collision><geometry><box>`); the limit keeps `urdf-rs`, whose conversion is
+/// recursive, from overflowing the stack on absurdly nested input.
+pub const MAX_DEPTH: usize = 64;
+
 impl Outline {
     /// Checks `text` (without its byte-order mark) and outlines its links and joints.
     ///
     /// # Errors
     /// [`ModelError::Syntax`] for an empty file or XML that is not well-formed;
-    /// [`ModelError::Invalid`] for a root other than `<robot>`, xacro macros, and any element or
-    /// number [`Ctx::link`] or [`Ctx::joint`] rejects.
+    /// [`ModelError::Invalid`] for elements nested deeper than [`MAX_DEPTH`], a root other than
+    /// `<robot>`, xacro macros, and any element or number [`Ctx::link`] or [`Ctx::joint`] rejects.
     pub(super) fn read(text: &str, file: &str) -> Result<Outline, ModelError> {
         if text.trim().is_empty() {
             return Err(ModelError::Syntax {
@@ -67,6 +72,7 @@ impl Outline {
             ModelError::Syntax { file: file.into(), message }
         })?;
         let cx = Ctx { file, doc: &doc };
+        cx.depth()?;
         let root = doc.root_element();
         if root.tag_name().name() != "robot" {
             return Err(ModelError::invalid(
@@ -98,6 +104,29 @@ impl Outline {
 }
 
 impl Ctx<'_, '_> {
+    /// The elements are nested at most [`MAX_DEPTH`] deep, found without recursion (as roxmltree
+    /// parses): nodes come in document order, each after its parent.
+    fn depth(&self) -> Result<(), ModelError> {
+        let mut depths: Vec<usize> = Vec::new();
+        for n in self.doc.descendants() {
+            let parent = n.parent().map_or(0, |p| depths.get(p.id().get_usize()).copied().unwrap_or(0));
+            let depth = parent + usize::from(n.is_element());
+            let id = n.id().get_usize();
+            if depths.len() <= id {
+                depths.resize(id + 1, 0);
+            }
+            depths[id] = depth;
+            if depth > MAX_DEPTH {
+                return Err(self.invalid(
+                    format!("<{}> (line {})", n.tag_name().name(), self.line(n)),
+                    format!("elements are nested more than {MAX_DEPTH} levels deep"),
+                    "a URDF is 4 to 5 levels deep (<robot><link><collision><geometry><box>): check that every element is closed",
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// An optional `<origin xyz rpy>`.
     fn origin(&self, owner: &str, n: Node) -> Result<(), ModelError> {
         if let Some(o) = self.single(owner, n, "origin")? {
@@ -249,8 +278,8 @@ impl Ctx<'_, '_> {
             Some(l) => {
                 self.scalar(&owner, l, "lower", Allowed::NotNan)?;
                 self.scalar(&owner, l, "upper", Allowed::NotNan)?;
-                let effort = self.scalar(&owner, l, "effort", Allowed::NotNan)?.is_some();
-                let velocity = self.scalar(&owner, l, "velocity", Allowed::NotNan)?.is_some();
+                let effort = self.scalar(&owner, l, "effort", Allowed::NotNegative)?.is_some();
+                let velocity = self.scalar(&owner, l, "velocity", Allowed::NotNegative)?.is_some();
                 if !velocity && !self.version_1_2() {
                     return Err(self.invalid(
                         self.at(&owner, l),

@@ -15,6 +15,8 @@ pub(super) enum Allowed {
     NonNegative,
     /// Not NaN (limits: ±∞ means no limit).
     NotNan,
+    /// Not NaN and ≥ 0 (effort and velocity limits: ∞ means no limit).
+    NotNegative,
     /// Any number (values resgen does not use).
     Any,
 }
@@ -103,6 +105,7 @@ impl Ctx<'_, '_> {
             Allowed::Finite => !v.is_finite(),
             Allowed::NonNegative => !v.is_finite() || v < 0.0,
             Allowed::NotNan => v.is_nan(),
+            Allowed::NotNegative => v.is_nan() || v < 0.0,
             Allowed::Any => false,
         };
         if bad {
@@ -110,6 +113,10 @@ impl Ctx<'_, '_> {
                 Allowed::Finite => ("is not finite (NaN or infinity)", "write finite numbers"),
                 Allowed::NonNegative => ("is not a finite number ≥ 0", "write finite sizes ≥ 0 (m)"),
                 Allowed::NotNan | Allowed::Any => ("is not a number (NaN)", "write a number (inf means no limit)"),
+                Allowed::NotNegative if v.is_nan() => {
+                    ("is not a number (NaN)", "write a number ≥ 0 (inf means no limit)")
+                }
+                Allowed::NotNegative => ("is negative", "write a limit ≥ 0 (a magnitude; inf means no limit)"),
             };
             return Err(self.invalid(self.at(owner, n), format!("{attr}=\"{raw}\" {what}"), fix));
         }
