@@ -8,6 +8,7 @@ use resgen_runtime::eval::Samples;
 use resgen_runtime::input::Kind;
 use resgen_runtime::io::calibration;
 use resgen_runtime::io::log::Log;
+use resgen_runtime::io::scenario;
 use resgen_runtime::parse::{LoadOptions, dh, load, par, urdf};
 
 const BOM: &str = "\u{feff}";
@@ -18,6 +19,10 @@ fn robots() -> PathBuf {
 
 fn robot_text(name: &str) -> String {
     std::fs::read_to_string(robots().join(name)).expect("robot file")
+}
+
+fn pendulum() -> resgen_runtime::Robot {
+    urdf::from_str(&robot_text("double_pendulum.urdf"), "double_pendulum.urdf").expect("the double pendulum")
 }
 
 /// A scratch directory of this test process.
@@ -35,6 +40,7 @@ fn readers() -> Vec<(&'static str, Box<dyn Fn(&Path) -> Result<(), String>>)> {
         ("robot file", Box::new(move |p: &Path| load(p, &LoadOptions::default()).map(drop).map_err(|e| err(&e)))),
         ("joint log", Box::new(move |p: &Path| Log::read(p, 2).map(drop).map_err(|e| err(&e)))),
         ("thresholds file", Box::new(move |p: &Path| calibration::read(p).map(drop).map_err(|e| err(&e)))),
+        ("scenario file", Box::new(move |p: &Path| scenario::read(p, &pendulum()).map(drop).map_err(|e| err(&e)))),
     ]
 }
 
@@ -56,7 +62,7 @@ fn assert_refused(path: &Path, found: &str) {
 #[test]
 fn a_fifo_is_refused_by_every_reader_without_blocking() {
     let dir = scratch("fifo");
-    for name in ["robot.urdf", "robot.toml", "robot.par", "log.csv", "thresholds.json"] {
+    for name in ["robot.urdf", "robot.toml", "robot.par", "log.csv", "thresholds.json", "scenario.toml"] {
         let path = dir.join(name);
         let made = std::process::Command::new("mkfifo").arg(&path).status().is_ok_and(|s| s.success());
         assert!(made, "mkfifo {}", path.display());
@@ -163,4 +169,14 @@ fn a_byte_order_mark_is_accepted_before_json() {
         "first_bin": 0, "bins": [{"fme": 0.01, "slope": 0.3, "lower": -0.002, "upper": 0.002, "samples": 3}]}]}"#;
     let plain = calibration::parse(thresholds, "t.json").expect("plain thresholds");
     assert_eq!(calibration::parse(&format!("{BOM}{thresholds}"), "t.json").expect("with a BOM"), plain);
+}
+
+#[test]
+fn a_byte_order_mark_is_accepted_before_a_scenario() {
+    let robot = pendulum();
+    for (text, json) in [(r#"{"duration": 0.5}"#, true), ("duration = 0.5\n", false)] {
+        let plain = scenario::parse(text, "s", json, &robot).expect("plain scenario");
+        let with = scenario::parse(&format!("{BOM}{text}"), "s", json, &robot).expect("scenario with a BOM");
+        assert_eq!(with.scenario.duration, plain.scenario.duration);
+    }
 }

@@ -175,7 +175,8 @@ pub struct ScenarioFile {
 pub enum ScenarioFileError {
     /// The file could not be read.
     ///
-    /// Occurs when the path does not exist or is not readable. Check the path.
+    /// Occurs when the path does not exist or is not readable, is not a regular file (a FIFO, a
+    /// device) or is over the size limit of a scenario file. Check the path.
     #[error("{file}: {source}")]
     Io {
         /// The file.
@@ -417,6 +418,7 @@ fn mid_range(robot: &Robot) -> Vec<Real> {
 /// Syntax errors (with position), unknown keys, vectors whose length is not the robot's DoF,
 /// links or joints that do not exist, a fault with no or several kinds.
 pub fn parse(text: &str, file: &str, json: bool, robot: &Robot) -> Result<ScenarioFile, ScenarioFileError> {
+    let text = crate::input::strip_bom(text);
     let f: File = if json {
         serde_json::from_str(text).map_err(|source| ScenarioFileError::Json { file: file.into(), source })?
     } else {
@@ -456,14 +458,17 @@ pub fn parse(text: &str, file: &str, json: bool, robot: &Robot) -> Result<Scenar
     Ok(ScenarioFile { scenario, model_error: f.model_error })
 }
 
-/// Reads a scenario file (`.json` is JSON, anything else TOML).
+/// Reads a scenario file (`.json` is JSON, anything else TOML) through
+/// [`input::read_text`](crate::input::read_text): a path that is not a regular file, or a file over
+/// [`Kind::Scenario`](crate::input::Kind::Scenario)'s limit, is refused before it is read.
 ///
 /// # Errors
-/// As [`parse`], or an unreadable file.
+/// As [`parse`], or an unreadable file ([`ScenarioFileError::Io`]).
 pub fn read(path: impl AsRef<Path>, robot: &Robot) -> Result<ScenarioFile, ScenarioFileError> {
     let p = path.as_ref();
     let file = p.display().to_string();
-    let text = std::fs::read_to_string(p).map_err(|source| ScenarioFileError::Io { file: file.clone(), source })?;
+    let text = crate::input::read_text(p, crate::input::Kind::Scenario)
+        .map_err(|source| ScenarioFileError::Io { file: file.clone(), source })?;
     let json = p.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
     parse(&text, &file, json, robot)
 }
