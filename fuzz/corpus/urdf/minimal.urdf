@@ -1,0 +1,3 @@
+<robot name="one">
+  <link name="base"/>
+</robot>
