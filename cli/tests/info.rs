@@ -161,3 +161,24 @@ fn info_errors_name_the_culprit() {
         assert!(stderr.contains(needle), "{args:?}: stderr lacks {needle:?}: {stderr}");
     }
 }
+
+#[test]
+fn info_on_a_urdf_nested_twenty_thousand_levels_deep_is_an_error() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("deep.urdf");
+    let depth = 20_000;
+    let text = format!(
+        "<robot name=\"deep\">\n<link name=\"l\">{}{}</link>\n</robot>\n",
+        "<a>".repeat(depth),
+        "</a>".repeat(depth)
+    );
+    std::fs::write(&path, text).expect("write the URDF");
+    let path = path.display().to_string();
+    let out = resgen(&["info", &path]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.starts_with(&format!("error: {path}: <a> (line 2): elements are nested more than 64 levels deep")),
+        "{stderr}"
+    );
+}
