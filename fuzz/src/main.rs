@@ -39,6 +39,10 @@ struct Cli {
     /// An execution longer than this (seconds) is a hang.
     #[arg(long, default_value_t = 5.0)]
     timeout: f64,
+    /// Stack of the fuzzing thread, KiB. Smaller than a main thread's 8 MiB, so that a recursion
+    /// that grows with the input overflows it within the input size limit.
+    #[arg(long, default_value_t = 512)]
+    stack_kib: usize,
     /// Run in this process (no supervisor).
     #[arg(long)]
     no_fork: bool,
@@ -116,10 +120,18 @@ fn config(cli: &Cli) -> Config {
     }
 }
 
+/// This process's peak resident memory (`VmHWM` of `/proc/self/status`, Linux only).
+fn peak_memory() -> Option<String> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.trim_start_matches("VmHWM:").trim().trim_end_matches("kB").trim().parse().ok()?;
+    Some(format!(", peak memory {:.0} MiB", kib as f64 / 1024.0))
+}
+
 fn print_report(r: &Report) {
     let secs = r.elapsed.as_secs_f64();
     println!(
-        "{}: {} executions in {:.1} s ({:.0}/s), {} unique failures; {} seeds, {} outcomes, pool {}, slowest {:.1} ms",
+        "{}: {} executions in {:.1} s ({:.0}/s), {} unique failures; {} seeds, {} outcomes, pool {}, slowest {:.1} ms{}",
         r.target,
         r.execs,
         secs,
@@ -128,7 +140,8 @@ fn print_report(r: &Report) {
         r.seeds,
         r.outcomes,
         r.pool,
-        r.slowest.as_secs_f64() * 1e3
+        r.slowest.as_secs_f64() * 1e3,
+        peak_memory().unwrap_or_default()
     );
     for f in &r.failures {
         println!("  {}", f.message.lines().next().unwrap_or_default());
@@ -142,10 +155,19 @@ fn print_report(r: &Report) {
 /// Fuzzes in this process; with `--trace` every input is written out first (see the module docs).
 fn fuzz_here(cli: &Cli, targets: &[&'static Target]) -> ExitCode {
     let mut failed = false;
-    for t in targets {
+    for &t in targets {
         println!("== {}", t.name);
         let cfg = config(cli);
-        let report = if cli.trace { traced(t, &cfg) } else { engine::fuzz(t, engine::corpus(t.name), &cfg) };
+        let trace = cli.trace;
+        let run = move || if trace { traced(t, &cfg) } else { engine::fuzz(t, engine::corpus(t.name), &cfg) };
+        let thread = std::thread::Builder::new().name(format!("fuzz {}", t.name)).stack_size(cli.stack_kib * 1024);
+        let report = match thread.spawn(run).map(|h| h.join()) {
+            Ok(Ok(report)) => report,
+            _ => {
+                eprintln!("error: the fuzzing thread of {} could not run", t.name);
+                return ExitCode::from(2);
+            }
+        };
         print_report(&report);
         if cli.show_outcomes {
             for s in &report.signatures {
@@ -189,6 +211,7 @@ fn supervise(cli: &Cli, targets: &[&'static Target]) -> ExitCode {
                 format!("--seed={}", cli.seed),
                 format!("--max-len={}", cli.max_len),
                 format!("--timeout={}", cli.timeout),
+                format!("--stack-kib={}", cli.stack_kib),
             ];
             if trace {
                 a.push("--trace".into());
