@@ -75,7 +75,9 @@ pub fn target(name: &str) -> Option<&'static Target> {
 /// a signature.
 pub fn signature(message: &str) -> String {
     let message = message.split_once(": ").filter(|(f, _)| f.starts_with("fuzz")).map_or(message, |(_, m)| m);
-    let message = unquoted(message);
+    // Each line cut to its first MAX_LINE characters: what is beyond comes from the input.
+    let cut: Vec<String> = message.lines().map(|l| l.chars().take(MAX_LINE).collect()).collect();
+    let message = unquoted(&cut.join("\n"));
     let mut words: Vec<&str> = Vec::new();
     let excerpt =
         |l: &str| l.trim_start().trim_start_matches(|c: char| c.is_ascii_digit()).trim_start().starts_with('|');
@@ -95,6 +97,9 @@ pub fn signature(message: &str) -> String {
     }
     words.join(" ")
 }
+
+/// Characters of each line of a message that a signature looks at.
+const MAX_LINE: usize = 512;
 
 /// Longest word a signature keeps (longer ones come from the input, and would make signatures,
 /// kept by the engine, as large as the inputs).
