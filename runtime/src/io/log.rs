@@ -25,6 +25,9 @@ pub struct Log {
 #[non_exhaustive]
 pub enum LogError {
     /// The file could not be read or written.
+    ///
+    /// Occurs for a missing file, a permission problem, a path that is not a regular file (a FIFO,
+    /// a device) and a file over the size limit ([`crate::input`]); the message names the file.
     #[error("{file}: {source}")]
     Io {
         /// The file.
@@ -86,8 +89,10 @@ impl Log {
     ///
     /// # Errors
     /// A header that is not `t,q1..qn[,qd1..qdn],tau1..taun`, a row with the wrong number of
-    /// fields, a field that is not a finite number, or times that do not increase.
+    /// fields, a field that is not a finite number, or times that do not increase. A leading
+    /// byte-order mark is skipped.
     pub fn parse(text: &str, file: &str, n: usize) -> Result<Log, LogError> {
+        let text = crate::input::strip_bom(text);
         let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
         let Some((_, header)) = lines.next() else {
             return Err(Parser::empty(file));
@@ -102,21 +107,29 @@ impl Log {
     /// Reads a CSV log file.
     ///
     /// # Errors
-    /// As [`Log::parse`], or when the file cannot be read.
+    /// As [`Log::parse`], or when the file cannot be read, is not a regular file or is larger than
+    /// [`Kind::Log`](crate::input::Kind::Log)'s limit (see [`crate::input`]).
     pub fn read(path: impl AsRef<Path>, n: usize) -> Result<Log, LogError> {
         use std::io::BufRead;
         let file = path.as_ref().display().to_string();
         let io = |source| LogError::Io { file: file.clone(), source };
+        let kind = crate::input::Kind::Log;
         // Line by line: the text is never held whole next to the samples parsed from it.
-        let mut reader = std::io::BufReader::new(std::fs::File::open(path.as_ref()).map_err(io)?);
-        let (mut line, mut lineno, mut parser) = (String::new(), 0, None);
+        let mut reader = std::io::BufReader::new(crate::input::open(path.as_ref(), kind).map_err(io)?);
+        let (mut line, mut lineno, mut parser, mut bytes) = (String::new(), 0, None, 0u64);
         loop {
             line.clear();
-            if reader.read_line(&mut line).map_err(io)? == 0 {
+            let read = reader.read_line(&mut line).map_err(io)?;
+            if read == 0 {
                 break;
+            }
+            bytes += read as u64;
+            if bytes > kind.limit() {
+                return Err(io(crate::input::limit_exceeded(bytes, kind)));
             }
             lineno += 1;
             let l = line.strip_suffix('\n').map_or(line.as_str(), |l| l.strip_suffix('\r').unwrap_or(l));
+            let l = if lineno == 1 { crate::input::strip_bom(l) } else { l };
             if l.trim().is_empty() {
                 continue;
             }

@@ -173,14 +173,16 @@ fn link_x_joint(robot: &Robot, i: usize) -> Transform {
     }
 }
 
-/// Reads a sidecar file and builds the elastic robot on `robot`.
+/// Reads a sidecar file (a regular file of at most [`Kind::Robot`](crate::input::Kind::Robot)'s
+/// size; a byte-order mark is skipped) and builds the elastic robot on `robot`.
 ///
 /// # Errors
 /// When the file cannot be read or is invalid (see [`params_from_str`] and [`ElasticRobot::new`]).
 pub fn load(path: impl AsRef<Path>, robot: Robot) -> Result<ElasticRobot, ModelError> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io { file: file.clone(), source })?;
-    let params = params_from_str(&text, &file, &robot)?;
+    let text = crate::input::read_text(path, crate::input::Kind::Robot)
+        .map_err(|source| ModelError::Io { file: file.clone(), source })?;
+    let params = params_from_str(crate::input::strip_bom(&text), &file, &robot)?;
     ElasticRobot::new(robot, &params, &file)
 }
