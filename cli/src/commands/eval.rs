@@ -8,10 +8,10 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
-use resgen_runtime::Robot;
 use resgen_runtime::eval::{Evaluation, MotorSamples, Report, Samples, report, report_elastic};
 use resgen_runtime::model::elastic::ElasticRobot;
 use resgen_runtime::spatial::Real;
+use resgen_runtime::{Robot, input};
 use serde_json::Value;
 
 use crate::error::{Error, StateError};
@@ -71,13 +71,13 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
 fn elastic_json(robot: &ElasticRobot, args: &EvalArgs, path: &Path) -> Result<String, Error> {
     let samples = read_samples(robot.robot(), path)?;
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+    let text = input::read_text(path, input::Kind::Samples).map_err(|source| Error::Read {
         path: path.to_path_buf(),
         what: "samples file",
         source,
     })?;
-    let motors: MotorSamples =
-        serde_json::from_str(&text).map_err(|source| Error::MotorJson { path: path.to_path_buf(), source })?;
+    let motors: MotorSamples = serde_json::from_str(input::strip_bom(&text))
+        .map_err(|source| Error::MotorJson { path: path.to_path_buf(), source })?;
     check_motors(robot.robot(), &motors).map_err(|source| Error::States { file: file.clone(), source })?;
     let report = report_elastic(robot, args.elastic.model(), &samples, &motors)
         .map_err(|source| Error::Eval { file: file.clone(), source })?;
@@ -129,17 +129,18 @@ fn generated_json(args: &EvalArgs, robot: &Robot) -> Result<String, Error> {
 /// Reads the samples file at `path` and checks it against `robot`.
 ///
 /// # Errors
-/// When the file cannot be read or parsed, or when a state's vectors do not have the robot's number
+/// When the file cannot be read (also when it is not a regular file or is over the size limit of
+/// [`resgen_runtime::input`]) or parsed (a leading byte-order mark is skipped), or when a state's vectors do not have the robot's number
 /// of degrees of freedom or hold a non-finite value. Each message names the file and, where it
 /// applies, the sample (`samples[i]`, 0-based).
 pub fn read_samples(robot: &Robot, path: &Path) -> Result<Samples, Error> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+    let text = input::read_text(path, input::Kind::Samples).map_err(|source| Error::Read {
         path: path.to_path_buf(),
         what: "samples file",
         source,
     })?;
-    let samples: Samples =
-        serde_json::from_str(&text).map_err(|source| Error::SamplesJson { path: path.to_path_buf(), source })?;
+    let samples =
+        Samples::from_json(&text).map_err(|source| Error::SamplesJson { path: path.to_path_buf(), source })?;
     check(robot, &samples).map_err(|source| Error::States { file: path.display().to_string(), source })?;
     Ok(samples)
 }
