@@ -272,9 +272,6 @@ pub enum Error {
         /// The robot file.
         robot: PathBuf,
     },
-    /// `resgen eval --elastic --backend generated`: the generated crates hold the rigid model only.
-    #[error("--backend generated evaluates the rigid model only; evaluate an elastic robot with --backend runtime")]
-    ElasticBackend,
     /// A state of a samples file does not fit the robot.
     #[error("{file}: {source}")]
     States {

@@ -32,6 +32,7 @@ use resgen_runtime::parse::LoadOptions;
 use crate::commands::generate::{relative, runtime_dir, workspace_root, write_crate};
 use crate::error::Error;
 use resgen_codegen::estimate::GENERATED_SIZE_LIMIT;
+use resgen_runtime::model::elastic::{ElasticModel, ElasticRobot};
 
 /// `src/main.rs` of the evaluation program; `robot` is the generated crate.
 const MAIN_RS: &str = r#"//! Written by `resgen eval --backend generated`: evaluates the generated code of one robot at the
@@ -45,6 +46,7 @@ use nalgebra::{DMatrix, DVector};
 use resgen_runtime::Dynamics;
 use resgen_runtime::eval::{Evaluation, Report, Samples, State};
 use robot as r;
+//ELASTIC_ITEMS
 
 fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
     (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
@@ -93,6 +95,7 @@ fn evaluate(model: &mut r::Model, s: &State) -> Result<Evaluation, String> {
     })
 }
 
+
 fn run() -> Result<String, String> {
     let mut text = String::new();
     std::io::stdin().read_to_string(&mut text).map_err(|e| format!("cannot read stdin: {e}"))?;
@@ -102,6 +105,9 @@ fn run() -> Result<String, String> {
     for (i, s) in samples.samples.iter().enumerate() {
         out.push(evaluate(&mut model, s).map_err(|e| format!("samples[{i}]: {e}"))?);
     }
+    #[allow(unused_mut)]
+    let mut elastic_model: Option<String> = None;
+    //ELASTIC_CALL
     let report = Report {
         name: r::NAME.to_string(),
         backend: "generated".to_string(),
@@ -111,7 +117,7 @@ fn run() -> Result<String, String> {
         parents: r::PARENTS.iter().map(|p| p.map_or(-1, |p| p as i64)).collect(),
         gravity: r::GRAVITY,
         frames: r::FRAME_NAMES.iter().map(|s| s.to_string()).collect(),
-        elastic_model: None,
+        elastic_model,
         samples: out,
     };
     let mut json = serde_json::to_string(&report).map_err(|e| format!("cannot serialize the report: {e}"))?;
@@ -138,6 +144,56 @@ fn main() -> ExitCode {
     }
 }
 "#;
+
+/// The items of the evaluation program of an elastic robot: the motor states and the elastic
+/// quantities from the generated `elastic_*` functions.
+const ELASTIC_ITEMS: &str = r#"use resgen_runtime::eval::{ElasticEvaluation, MotorSamples};
+
+fn fixed<'a>(name: &str, v: &'a [f64]) -> Result<&'a [f64; r::DOF], String> {
+    v.try_into().map_err(|_| format!("{name} has {} values, expected {}", v.len(), r::DOF))
+}
+
+fn evaluate_elastic(s: &State, m: &resgen_runtime::eval::MotorState) -> Result<ElasticEvaluation, String> {
+    let n = r::DOF;
+    let (q, qd, qdd) = (fixed("q", &s.q)?, fixed("qd", &s.qd)?, fixed("qdd", &s.qdd)?);
+    let (th, thd, thdd) = (fixed("theta", &m.theta)?, fixed("thetad", &m.thetad)?, fixed("thetadd", &m.thetadd)?);
+    let mm = r::elastic_mass_matrix(q);
+    let sm = r::elastic_coriolis_matrix(q, qd, thd);
+    let rows = |m: &nalgebra::SMatrix<f64, { r::COORDS }, { r::COORDS }>| -> Vec<Vec<f64>> {
+        (0..r::COORDS).map(|i| m.row(i).iter().copied().collect()).collect()
+    };
+    Ok(ElasticEvaluation {
+        theta: m.theta.clone(),
+        thetad: m.thetad.clone(),
+        thetadd: m.thetadd.clone(),
+        M_full: rows(&mm),
+        S_full: rows(&sm),
+        c_full: r::elastic_coriolis_vector(q, qd, thd).iter().copied().collect(),
+        g_full: r::elastic_gravity(q).iter().copied().collect(),
+        N: (0..n).map(|i| (0..n).map(|j| mm[(i, n + j)]).collect()).collect(),
+        kinetic_energy_full: r::elastic_kinetic_energy(q, qd, thd),
+        potential_energy_full: r::gravity_energy(q) + r::elastic_energy(q, th),
+        tau_full: r::elastic_inverse_dynamics(q, qd, qdd, th, thd, thdd).iter().copied().collect(),
+    })
+}
+"#;
+
+/// The statements of the evaluation program of an elastic robot that add the elastic quantities.
+const ELASTIC_CALL: &str = r#"let motors: MotorSamples = serde_json::from_str(&text).map_err(|e| format!("stdin: no motor states: {e}"))?;
+    if motors.samples.len() != out.len() {
+        return Err(format!("{} states but {} motor states", out.len(), motors.samples.len()));
+    }
+    for (i, (e, m)) in out.iter_mut().zip(&motors.samples).enumerate() {
+        let s = State { q: e.q.clone(), qd: e.qd.clone(), qdd: e.qdd.clone() };
+        e.elastic = Some(evaluate_elastic(&s, m).map_err(|e| format!("samples[{i}]: {e}"))?);
+    }
+    elastic_model = Some(r::ELASTIC_MODEL.to_string());"#;
+
+/// The evaluation program's `src/main.rs`, for a rigid or an elastic robot.
+fn main_rs(elastic: bool) -> String {
+    let (items, call) = if elastic { (ELASTIC_ITEMS, ELASTIC_CALL) } else { ("", "") };
+    MAIN_RS.replace("//ELASTIC_ITEMS\n", items).replace("//ELASTIC_CALL", call)
+}
 
 /// 64-bit FNV-1a (Fowler, Noll, Vo), for cache keys: stable across Rust versions and platforms,
 /// unlike `std`'s `DefaultHasher`.
@@ -168,7 +224,7 @@ impl Fnv {
 ///
 /// # Errors
 /// When the file cannot be read.
-pub fn cache_key(robot_file: &Path, options: &LoadOptions) -> Result<String, Error> {
+pub fn cache_key(robot_file: &Path, options: &LoadOptions, elastic: Option<&ElasticBuild>) -> Result<String, Error> {
     let bytes =
         std::fs::read(robot_file).map_err(|source| Error::CacheKey { path: robot_file.to_path_buf(), source })?;
     let mut h = Fnv::new();
@@ -181,7 +237,27 @@ pub fn cache_key(robot_file: &Path, options: &LoadOptions) -> Result<String, Err
             h.field(n.as_bytes()).field(&v.to_bits().to_le_bytes());
         }
     }
+    if let Some(e) = elastic {
+        h.field(b"elastic").field(e.model.name().as_bytes());
+        if let Some(sidecar) = e.sidecar {
+            let bytes =
+                std::fs::read(sidecar).map_err(|source| Error::CacheKey { path: sidecar.to_path_buf(), source })?;
+            h.field(&bytes);
+        }
+    }
     Ok(format!("{:016x}", h.0))
+}
+
+/// The elastic part of an evaluation program: the robot, the model, and the sidecar file the
+/// parameters come from (`None`: the robot file's own rows).
+#[derive(Clone, Copy, Debug)]
+pub struct ElasticBuild<'a> {
+    /// The elastic robot.
+    pub robot: &'a ElasticRobot,
+    /// The model generated.
+    pub model: ElasticModel,
+    /// The sidecar file, if any.
+    pub sidecar: Option<&'a Path>,
 }
 
 /// A built evaluation program.
@@ -208,15 +284,28 @@ fn cargo() -> PathBuf {
 /// # Errors
 /// When the cache directory cannot be written, cargo cannot be run, or the build fails (the message
 /// holds cargo's and the compiler's stderr).
-pub fn build(robot: &Robot, robot_file: &Path, options: &LoadOptions) -> Result<Program, Error> {
+pub fn build(
+    robot: &Robot,
+    robot_file: &Path,
+    options: &LoadOptions,
+    elastic: Option<&ElasticBuild>,
+) -> Result<Program, Error> {
     let root = workspace_root()?.join("target").join("resgen-eval");
-    let key = cache_key(robot_file, options)?;
+    let key = cache_key(robot_file, options, elastic)?;
     let dir = root.join(format!("{}-{key}", resgen_codegen::emit::ident::crate_name(robot.name())));
     let robot_dir = dir.join("robot");
     let eval_dir = dir.join("eval");
     let file_name = robot_file.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
     let label = resgen_codegen::source_label(&file_name, &options.locks);
-    let written = write_crate(robot, &robot_dir, label, None, Some(true), GENERATED_SIZE_LIMIT / 1_000_000)?;
+    let written = write_crate(
+        robot,
+        elastic.map(|e| (e.robot, e.model)),
+        &robot_dir,
+        label,
+        None,
+        Some(true),
+        GENERATED_SIZE_LIMIT / 1_000_000,
+    )?;
 
     std::fs::create_dir_all(eval_dir.join("src"))
         .map_err(|source| Error::CacheDir { path: eval_dir.clone(), source })?;
@@ -232,7 +321,7 @@ pub fn build(robot: &Robot, robot_file: &Path, options: &LoadOptions) -> Result<
         robot_pkg = written.krate.package,
     );
     write_if_changed(&eval_dir.join("Cargo.toml"), cargo_toml.as_bytes())?;
-    write_if_changed(&eval_dir.join("src").join("main.rs"), MAIN_RS.as_bytes())?;
+    write_if_changed(&eval_dir.join("src").join("main.rs"), main_rs(elastic.is_some()).as_bytes())?;
     let lock = eval_dir.join("Cargo.lock");
     if !lock.exists() {
         // Start from the workspace's resolution: same versions, all already downloaded.
@@ -303,9 +392,17 @@ impl Program {
     /// # Errors
     /// When the program cannot be started or fails (its stderr is in the message).
     pub fn run(&self, samples: &Samples) -> Result<String, Error> {
-        let exe = || self.exe.clone();
         let input =
             serde_json::to_vec(samples).map_err(|source| Error::Serialize { what: "serialize the samples", source })?;
+        self.run_input(input)
+    }
+
+    /// Runs the program on the JSON text `input` (a samples file) and returns its stdout.
+    ///
+    /// # Errors
+    /// As [`Program::run`].
+    pub fn run_input(&self, input: Vec<u8>) -> Result<String, Error> {
+        let exe = || self.exe.clone();
         let mut child = Command::new(&self.exe)
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
@@ -347,14 +444,16 @@ mod tests {
         let lock2 = LoadOptions { locks: vec![("joint2".into(), 0.5)], params: vec![] };
         let param = LoadOptions { locks: vec![], params: vec![("joint2".into(), 0.0)] };
         let keys: Vec<String> =
-            [&none, &lock, &lock2, &param].iter().map(|o| cache_key(file, o).expect("key")).collect();
+            [&none, &lock, &lock2, &param].iter().map(|o| cache_key(file, o, None).expect("key")).collect();
         for (i, a) in keys.iter().enumerate() {
             assert_eq!(a.len(), 16);
             for b in &keys[i + 1..] {
                 assert_ne!(a, b);
             }
         }
-        assert_eq!(cache_key(file, &none).ok(), cache_key(file, &none).ok());
-        assert!(cache_key(Path::new("no/such/file.urdf"), &none).is_err_and(|e| e.to_string().contains("file.urdf")));
+        assert_eq!(cache_key(file, &none, None).ok(), cache_key(file, &none, None).ok());
+        assert!(
+            cache_key(Path::new("no/such/file.urdf"), &none, None).is_err_and(|e| e.to_string().contains("file.urdf"))
+        );
     }
 }

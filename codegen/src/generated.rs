@@ -8,8 +8,10 @@ use resgen_runtime::Robot;
 use crate::CodegenError;
 use crate::emit::cargo_toml::cargo_toml;
 use crate::emit::ident::crate_name;
-use crate::emit::krate::{Mode, OpTable, lib_rs};
+use crate::emit::krate::{Mode, OpTable, lib_rs, lib_rs_with};
+use crate::model::elastic::derive_elastic;
 use crate::model::{Selection, derive};
+use resgen_runtime::model::elastic::{ElasticModel, ElasticRobot};
 
 /// A generated robot crate, in memory.
 #[derive(Clone, Debug)]
@@ -90,12 +92,35 @@ pub fn source_label(file: &str, locks: &[(String, f64)]) -> String {
 pub fn generate(robot: &Robot, options: &CrateOptions) -> Result<GeneratedCrate, CodegenError> {
     let d = derive(robot, Selection::default());
     let src = lib_rs(robot, &d, &options.source_label, Mode::Crate)?;
+    Ok(assemble(robot, src, options))
+}
+
+/// As [`generate`] for an elastic-joint robot: the rigid functions of the link robot, then the
+/// elastic-joint constants and functions of `model` ([`crate::model::elastic`]) and the
+/// `ElasticDynamics` implementation of `Model`.
+///
+/// # Errors
+/// [`CodegenError::Emit`] if the emitted code does not parse (a bug).
+pub fn generate_elastic(
+    robot: &ElasticRobot,
+    model: ElasticModel,
+    options: &CrateOptions,
+) -> Result<GeneratedCrate, CodegenError> {
+    let links = robot.robot();
+    let d = derive(links, Selection::default());
+    let ed = derive_elastic(robot, model);
+    let src = lib_rs_with(links, &d, Some((robot, &ed)), &options.source_label, Mode::Crate)?;
+    Ok(assemble(links, src, options))
+}
+
+/// The crate of `robot` from its emitted source.
+fn assemble(robot: &Robot, src: crate::emit::krate::CrateSource, options: &CrateOptions) -> GeneratedCrate {
     let package = match &options.package {
         Some(p) => p.clone(),
         None => format!("resgen-{}", crate_name(robot.name()).replace('_', "-")),
     };
     let cargo_toml = cargo_toml(robot, &package, options);
-    Ok(GeneratedCrate { package, cargo_toml, lib_rs: src.lib_rs, ops: src.ops })
+    GeneratedCrate { package, cargo_toml, lib_rs: src.lib_rs, ops: src.ops }
 }
 
 /// Writes `bytes` to `path` unless the file already holds exactly these bytes (so mtimes stay and

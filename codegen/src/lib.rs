@@ -178,4 +178,6 @@ pub mod passes;
 pub use builder::{Builder, Generated};
 pub use emit::krate::OpTable;
 pub use error::CodegenError;
-pub use generated::{CrateOptions, GeneratedCrate, WrittenFiles, generate, source_label, write_if_changed};
+pub use generated::{
+    CrateOptions, GeneratedCrate, WrittenFiles, generate, generate_elastic, source_label, write_if_changed,
+};

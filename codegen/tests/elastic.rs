@@ -94,7 +94,8 @@ fn symbolic_elastic_quantities_match_the_runtime() {
                 close(&ev(&d.joint_torque), data.joint_torque.as_slice(), &format!("{name} τ_J"));
                 let t = elastic::kinetic_energy(&robot, model, &mut data, q, qd, thd).unwrap();
                 let u = elastic::potential_energy(&robot, &mut data, q, th).unwrap();
-                let e = ev(&[d.kinetic_energy, d.gravity_energy, d.elastic_energy, d.total_energy, d.link_kinetic_energy]);
+                let e =
+                    ev(&[d.kinetic_energy, d.gravity_energy, d.elastic_energy, d.total_energy, d.link_kinetic_energy]);
                 close(&[e[0], e[1] + e[2], e[3]], &[t, u, t + u], &format!("{name} energies"));
                 let qd_only = DVector::from_iterator(2 * n, qd.iter().copied().chain(std::iter::repeat_n(0.0, n)));
                 let t_q = 0.5 * qd_only.dot(&(&mm * &qd_only));

@@ -229,7 +229,7 @@ pub struct ElasticEvaluation {
     pub M_full: Vec<Vec<Real>>,
     /// Christoffel matrix `𝓢(q, q̇, θ̇)`, `2n × 2n` rows.
     pub S_full: Vec<Vec<Real>>,
-    /// `𝓢 · (q̇, θ̇)`.
+    /// `𝓢 · (q̇, θ̇)` (computed by the RNEA, not by the product).
     pub c_full: Vec<Real>,
     /// `(g(q), 0)`, rotor masses included.
     pub g_full: Vec<Real>,
@@ -258,8 +258,8 @@ pub fn evaluate_elastic(
     let n = robot.dof();
     let mm = ealg::mass_matrix(robot, model, data, &s.q)?.clone();
     let sm = ealg::coriolis_matrix(robot, model, data, &s.q, &s.qd, &m.thetad)?.clone();
-    let xd = nalgebra::DVector::from_iterator(2 * n, s.qd.iter().chain(&m.thetad).copied());
-    let c_full: Vec<Real> = (&sm * xd).iter().copied().collect();
+    let c_full: Vec<Real> =
+        ealg::coriolis_vector(robot, model, data, &s.q, &s.qd, &m.thetad)?.iter().copied().collect();
     let g_full: Vec<Real> = ealg::gravity(robot, data, &s.q)?.iter().copied().collect();
     let kinetic_energy_full = ealg::kinetic_energy(robot, model, data, &s.q, &s.qd, &m.thetad)?;
     let potential_energy_full = ealg::potential_energy(robot, data, &s.q, &m.theta)?;

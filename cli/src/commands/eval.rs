@@ -56,7 +56,7 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
     let robot = args.robot.load()?;
     let json = match (args.elastic.load(&robot, &args.robot.robot)?, args.backend) {
         (Some(elastic), Backend::Runtime) => elastic_json(&elastic, args, &args.samples)?,
-        (Some(_), Backend::Generated) => return Err(Error::ElasticBackend),
+        (Some(elastic), Backend::Generated) => elastic_generated_json(&elastic, args)?,
         (None, Backend::Runtime) => runtime_json(&robot, &args.samples)?,
         (None, Backend::Generated) => generated_json(args, &robot)?,
     };
@@ -69,6 +69,51 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
 /// As [`read_samples`], when a sample has no motor state or one of the wrong length, and when a
 /// result is not finite.
 fn elastic_json(robot: &ElasticRobot, args: &EvalArgs, path: &Path) -> Result<String, Error> {
+    let (samples, motors) = read_elastic_samples(robot, path)?;
+    let file = path.display().to_string();
+    let report = report_elastic(robot, args.elastic.model(), &samples, &motors)
+        .map_err(|source| Error::Eval { file: file.clone(), source })?;
+    to_json(&report, &file)
+}
+
+/// `resgen eval --elastic --backend generated`: the generated crate with the elastic functions,
+/// built on demand, evaluated on the states and checked like the runtime's report.
+fn elastic_generated_json(robot: &ElasticRobot, args: &EvalArgs) -> Result<String, Error> {
+    let (samples, motors) = read_elastic_samples(robot, &args.samples)?;
+    let build =
+        crate::ondemand::ElasticBuild { robot, model: args.elastic.model(), sidecar: args.elastic.elastic.as_deref() };
+    let program = crate::ondemand::build(robot.robot(), &args.robot.robot, &args.robot.options(), Some(&build))?;
+    let states: Vec<Value> = samples
+        .samples
+        .iter()
+        .zip(&motors.samples)
+        .map(|(s, m)| {
+            serde_json::json!({"q": s.q, "qd": s.qd, "qdd": s.qdd, "theta": m.theta, "thetad": m.thetad, "thetadd": m.thetadd})
+        })
+        .collect();
+    let input = serde_json::to_vec(&serde_json::json!({ "samples": states }))
+        .map_err(|source| Error::Serialize { what: "serialize the samples", source })?;
+    let json = program.run_input(input)?;
+    let file = args.samples.display().to_string();
+    check_generated(&json, robot.robot(), samples.samples.len(), &file)?;
+    let v: Value = serde_json::from_str(&json).map_err(Error::GeneratedOutput)?;
+    for (i, s) in v["samples"].as_array().into_iter().flatten().enumerate() {
+        for key in
+            ["M_full", "S_full", "c_full", "g_full", "N", "kinetic_energy_full", "potential_energy_full", "tau_full"]
+        {
+            if let Some(what) = first_null(key.to_string(), &s[key]) {
+                return Err(not_finite(&file, i, what));
+            }
+        }
+    }
+    Ok(json)
+}
+
+/// Reads the states and the motor states of an elastic robot's samples file.
+///
+/// # Errors
+/// As [`read_samples`], and when a sample has no motor state or one of the wrong length.
+fn read_elastic_samples(robot: &ElasticRobot, path: &Path) -> Result<(Samples, MotorSamples), Error> {
     let samples = read_samples(robot.robot(), path)?;
     let file = path.display().to_string();
     let text = input::read_text(path, input::Kind::Samples).map_err(|source| Error::Read {
@@ -78,10 +123,15 @@ fn elastic_json(robot: &ElasticRobot, args: &EvalArgs, path: &Path) -> Result<St
     })?;
     let motors: MotorSamples = serde_json::from_str(input::strip_bom(&text))
         .map_err(|source| Error::MotorJson { path: path.to_path_buf(), source })?;
-    check_motors(robot.robot(), &motors).map_err(|source| Error::States { file: file.clone(), source })?;
-    let report = report_elastic(robot, args.elastic.model(), &samples, &motors)
-        .map_err(|source| Error::Eval { file: file.clone(), source })?;
-    to_json(&report, &file)
+    check_motors(robot.robot(), &motors).map_err(|source| Error::States { file, source })?;
+    if motors.samples.len() != samples.samples.len() {
+        let source = resgen_runtime::eval::EvalError::MotorStates {
+            states: samples.samples.len(),
+            motors: motors.samples.len(),
+        };
+        return Err(Error::Eval { file: path.display().to_string(), source });
+    }
+    Ok((samples, motors))
 }
 
 /// Checks that every motor state has vectors of length `robot.dof()` holding finite numbers.
@@ -120,7 +170,7 @@ fn vector_fits(robot: &Robot, sample: usize, name: &'static str, v: &[Real], n: 
 /// it and returns its report (checked like the runtime's).
 fn generated_json(args: &EvalArgs, robot: &Robot) -> Result<String, Error> {
     let samples = read_samples(robot, &args.samples)?;
-    let program = crate::ondemand::build(robot, &args.robot.robot, &args.robot.options())?;
+    let program = crate::ondemand::build(robot, &args.robot.robot, &args.robot.options(), None)?;
     let json = program.run(&samples)?;
     check_generated(&json, robot, samples.samples.len(), &args.samples.display().to_string())?;
     Ok(json)

@@ -22,7 +22,8 @@ use resgen_runtime::Robot;
 use resgen_runtime::spatial::Real;
 
 use crate::error::Error;
-use crate::robot::RobotArgs;
+use crate::robot::{ElasticArgs, RobotArgs};
+use resgen_runtime::model::elastic::{ElasticModel, ElasticRobot};
 
 /// Arguments of `resgen generate`.
 #[derive(Debug, Args)]
@@ -45,6 +46,10 @@ pub struct GenerateArgs {
     /// tree structure, before anything is derived (a warning is printed beyond 16 MB).
     #[arg(long, value_name = "MB", default_value_t = GENERATED_SIZE_LIMIT / 1_000_000)]
     pub max_size: u64,
+    /// Elastic joints: the crate also gets the elastic-joint model's functions (`elastic_*`, the
+    /// fused `elastic_residual_terms`) and `Model` implements `ElasticDynamics`.
+    #[command(flatten)]
+    pub elastic: ElasticArgs,
 }
 
 /// `resgen generate`: checks the output directory, loads the robot (warnings on stderr), writes
@@ -54,8 +59,20 @@ pub struct GenerateArgs {
 /// As [`check_out_dir`] and [`summary`].
 pub fn run(args: &GenerateArgs) -> Result<(), Error> {
     check_out_dir(&args.out, &args.robot.robot, args.force)?;
+    if let Some(sidecar) = &args.elastic.elastic {
+        check_out_dir(&args.out, sidecar, args.force)?;
+    }
     let robot = args.robot.load()?;
-    let text = summary(&robot, &args.robot.robot, &args.robot.locks, &args.out, args.name.as_deref(), args.max_size)?;
+    let elastic = args.elastic.load(&robot, &args.robot.robot)?;
+    let mut source = label(&args.robot.robot, &args.robot.locks);
+    if let Some(sidecar) = &args.elastic.elastic {
+        source.push_str(&format!(" --elastic {}", sidecar.display().to_string().replace('\\', "/")));
+    }
+    if elastic.is_some() && args.elastic.model() == ElasticModel::Spong {
+        source.push_str(" --elastic-model spong");
+    }
+    let elastic = elastic.as_ref().map(|e| (e, args.elastic.model()));
+    let text = summary(&robot, elastic, source, &args.out, args.name.as_deref(), args.max_size)?;
     eprint!("{text}");
     Ok(())
 }
@@ -236,6 +253,7 @@ pub fn check_size(robot: &Robot, max_mb: u64) -> Result<(), Error> {
 /// the workspace paths are unavailable.
 pub fn write_crate(
     robot: &Robot,
+    elastic: Option<(&ElasticRobot, ElasticModel)>,
     dir: &Path,
     label: String,
     package: Option<String>,
@@ -256,7 +274,10 @@ pub fn write_crate(
     let package = Some(package.unwrap_or_else(|| default_package(&out)));
     let options = CrateOptions { source_label: label, runtime_path, package, standalone };
     let start = Instant::now();
-    let krate = resgen_codegen::generate(robot, &options)?;
+    let krate = match elastic {
+        Some((e, model)) => resgen_codegen::generate_elastic(e, model, &options)?,
+        None => resgen_codegen::generate(robot, &options)?,
+    };
     let seconds = start.elapsed().as_secs_f64();
     let files = WrittenFiles {
         cargo_toml: crate::output::write_if_changed(&dir.join("Cargo.toml"), krate.cargo_toml.as_bytes())?,
@@ -272,8 +293,8 @@ pub fn write_crate(
 /// As [`write_crate`], and for an invalid `--name`.
 pub fn summary(
     robot: &Robot,
-    robot_file: &Path,
-    locks: &[(String, Real)],
+    elastic: Option<(&ElasticRobot, ElasticModel)>,
+    source: String,
     out: &Path,
     name: Option<&str>,
     max_mb: u64,
@@ -281,7 +302,7 @@ pub fn summary(
     if let Some(n) = name {
         check_package(n)?;
     }
-    let w = write_crate(robot, out, label(robot_file, locks), name.map(String::from), None, max_mb)?;
+    let w = write_crate(robot, elastic, out, source, name.map(String::from), None, max_mb)?;
     let state = |changed: bool| if changed { "written" } else { "unchanged" };
     let mut text = format!(
         "generated {} ({} DoF, package {}) in {}: Cargo.toml {}, src/lib.rs {}; {:.2} s\n",

@@ -170,6 +170,38 @@ pub fn coriolis_matrix<'d>(
     Ok(&d.coriolis)
 }
 
+/// The Coriolis and centrifugal terms `𝓢(q, q̇, θ̇) ẋ` (length `2n`, into `d.tau`), by the RNEA with
+/// zero accelerations and no gravity (not by multiplying out `𝓢`); slices of length `n`.
+///
+/// # Errors
+/// When a slice does not have length `n`.
+pub fn coriolis_vector<'d>(
+    robot: &ElasticRobot,
+    model: ElasticModel,
+    d: &'d mut ElasticData,
+    q: &[Real],
+    qd: &[Real],
+    thetad: &[Real],
+) -> Result<&'d DVector<Real>, DimensionError> {
+    check(robot, &[("q", q), ("qd", qd), ("thetad", thetad)])?;
+    let n = robot.dof();
+    match model {
+        ElasticModel::Complete => {
+            big_state(d, q, qd, thetad, &[], &[]);
+            let c = rnea::velocity_product(robot.with_rotors(), &mut d.big, &d.x, &d.v)?;
+            for k in 0..2 * n {
+                d.tau[k] = d.t[k] * c[k];
+            }
+        }
+        ElasticModel::Spong => {
+            let c = rnea::velocity_product(robot.rotors_fixed(), &mut d.fixed, q, qd)?;
+            d.tau.rows_mut(0, n).copy_from(c);
+            d.tau.rows_mut(n, n).fill(0.0);
+        }
+    }
+    Ok(&d.tau)
+}
+
 /// The gravity vector `(g(q), 0)` (length `2n`), rotor masses included; `q` of length `n`.
 ///
 /// # Errors

@@ -123,6 +123,29 @@ pub fn nonlinear_effects<'d>(
     r.map(|_| &data.tau)
 }
 
+/// The velocity product `C(q, q̇) q̇` (length `n`): RNEA with `q̈ = 0` and no gravity.
+///
+/// # Errors
+/// When a slice does not have length `n`.
+pub fn velocity_product<'d>(
+    robot: &Robot,
+    data: &'d mut Data,
+    q: &[Real],
+    qd: &[Real],
+) -> Result<&'d DVector<Real>, DimensionError> {
+    let n = robot.dof();
+    check_len("q", q.len(), n)?;
+    check_len("qd", qd.len(), n)?;
+    let mut zero = std::mem::replace(&mut data.scratch, DVector::zeros(0));
+    zero.fill(0.0);
+    forward_pass(robot, data, q, qd, zero.as_slice(), Gravity::Off);
+    data.scratch = zero;
+    let mut tau = std::mem::replace(&mut data.tau, DVector::zeros(0));
+    backward_pass(robot, data, &mut tau);
+    data.tau = tau;
+    Ok(&data.tau)
+}
+
 /// Gravity torque `g(q)` (length `n`): the torque that holds the robot still, `g = ∂U/∂q`.
 /// Computed by the RNEA recursion with `q̇ = q̈ = 0` (RBDA §5.3).
 ///

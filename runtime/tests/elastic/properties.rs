@@ -253,3 +253,21 @@ fn explicit_default_placement_is_the_default_through_a_fixed_joint() {
     // through the angular velocity of j1's parent.
     assert!(a[(0, 3)].abs() > 0.0);
 }
+
+#[test]
+fn the_coriolis_vector_is_s_times_the_velocities() {
+    let mut rng = SplitMix64::new(16);
+    for robot in robots() {
+        let n = robot.dof();
+        let mut d = ElasticData::new(&robot);
+        for model in [ElasticModel::Complete, ElasticModel::Spong] {
+            let [q, qd, _, _, thd, _] = state(n, &mut rng);
+            let s = elastic::coriolis_matrix(&robot, model, &mut d, &q, &qd, &thd).unwrap().clone();
+            let xd = DVector::from_iterator(2 * n, qd.iter().chain(&thd).copied());
+            let want = &s * &xd;
+            let c = elastic::coriolis_vector(&robot, model, &mut d, &q, &qd, &thd).unwrap();
+            let err = (c - &want).amax();
+            assert!(err < 1e-9 * (1.0 + want.amax()), "{} {model:?}: |c − S ẋ| = {err}", robot.robot().name());
+        }
+    }
+}

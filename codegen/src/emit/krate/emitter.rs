@@ -9,7 +9,7 @@ use super::OpTable;
 use super::writer::FileWriter;
 use crate::CodegenError;
 use crate::emit::rust::{Program, float_lit};
-use crate::ir::{ExprId, VarId};
+use crate::ir::{ExprId, Graph, VarId};
 use crate::model::sym::STransform;
 use crate::model::{Derivation, SJacobian};
 
@@ -59,7 +59,26 @@ impl Ctx<'_> {
         arrays: &[&str],
         result: impl FnOnce(&[TokenStream]) -> TokenStream,
     ) -> Result<(), CodegenError> {
-        let program = Program::new(&self.d.graph, outputs, &self.inputs(arrays));
+        let d = self.d;
+        let inputs = self.inputs(arrays);
+        self.function_of(&d.graph, &inputs, name, head, outputs, result)
+    }
+
+    /// As [`function`](Self::function) for `outputs` of another graph `graph` (the elastic
+    /// derivation's), whose input arrays are given with their variables.
+    ///
+    /// # Errors
+    /// [`CodegenError::Emit`] when the emitted tokens do not parse (a bug in the emitter).
+    pub fn function_of(
+        &mut self,
+        graph: &Graph,
+        inputs: &[(Ident, Vec<VarId>)],
+        name: &str,
+        head: TokenStream,
+        outputs: &[ExprId],
+        result: impl FnOnce(&[TokenStream]) -> TokenStream,
+    ) -> Result<(), CodegenError> {
+        let program = Program::new(graph, outputs, inputs);
         self.ops.push((name.to_string(), program.ops));
         let result = result(&program.outputs());
         self.w.function(head, &program, result)

@@ -14,6 +14,7 @@
 
 mod constants;
 mod dynamics;
+mod elastic;
 mod emitter;
 mod kinematics;
 mod runtime_impl;
@@ -24,8 +25,10 @@ use resgen_runtime::Robot;
 
 use crate::CodegenError;
 use crate::model::Derivation;
+use crate::model::elastic::ElasticDerivation;
 use crate::passes::count::OpCount;
 use emitter::{Ctx, ident};
+use resgen_runtime::model::elastic::ElasticRobot;
 use writer::FileWriter;
 
 /// What the emitted file is.
@@ -62,9 +65,30 @@ pub struct CrateSource {
 /// # Errors
 /// [`CodegenError::Emit`] when the emitted tokens do not parse as Rust (a bug in the emitter).
 pub fn lib_rs(robot: &Robot, d: &Derivation, source: &str, mode: Mode) -> Result<CrateSource, CodegenError> {
+    lib_rs_with(robot, d, None, source, mode)
+}
+
+/// The elastic part of a crate: the elastic robot and its derivation.
+pub type Elastic<'a> = (&'a ElasticRobot, &'a ElasticDerivation);
+
+/// As [`lib_rs`], with the elastic-joint functions and constants (`elastic.rs`) of `elastic` after
+/// the rigid ones of the link robot `robot`.
+///
+/// # Errors
+/// As [`lib_rs`].
+pub fn lib_rs_with(
+    robot: &Robot,
+    d: &Derivation,
+    elastic: Option<Elastic>,
+    source: &str,
+    mode: Mode,
+) -> Result<CrateSource, CodegenError> {
     let mut w = FileWriter::new(header(source), robot.name());
     let doc = crate_doc(robot, source);
-    let constants = constants::items(robot);
+    let mut constants = constants::items(robot);
+    if let Some((e, ed)) = elastic {
+        constants.extend(elastic::constants(e, ed.model));
+    }
     let prelude = quote! {
         use nalgebra::{ArrayStorage, ComplexField, Matrix4, SMatrix, SVector};
 
@@ -93,6 +117,10 @@ pub fn lib_rs(robot: &Robot, d: &Derivation, source: &str, mode: Mode) -> Result
     kinematics::functions(&mut ctx, robot)?;
     ctx.w.items(super::observer::tokens(robot))?;
     ctx.w.items(runtime_impl::tokens(&mode))?;
+    if let Some((_, ed)) = elastic {
+        elastic::functions(&mut ctx, ed)?;
+        ctx.w.items(elastic::runtime_tokens(&mode, ed.model))?;
+    }
     Ok(CrateSource { lib_rs: ctx.w.finish(), ops: ctx.ops })
 }
 

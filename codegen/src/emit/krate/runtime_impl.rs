@@ -6,15 +6,21 @@ use quote::quote;
 
 use super::Mode;
 
+/// The attribute of items that need `resgen-runtime`: the `runtime` feature of a crate, nothing in
+/// a module with `runtime: true`, compiled out (`#[cfg(any())]`) in a module without it.
+pub(super) fn runtime_cfg(mode: &Mode) -> TokenStream {
+    match mode {
+        Mode::Crate => quote!(#[cfg(feature = "runtime")]),
+        Mode::Module { runtime: true, .. } => quote!(),
+        Mode::Module { runtime: false, .. } => quote!(#[cfg(any())]),
+    }
+}
+
 /// The `runtime_impl` module and the re-export of its `Model`, behind the `runtime` feature of a
 /// crate, always present in a module with `runtime: true`, and compiled out (`#[cfg(any())]`) in a
 /// module without it.
 pub(super) fn tokens(mode: &Mode) -> TokenStream {
-    let runtime_cfg = match mode {
-        Mode::Crate => quote!(#[cfg(feature = "runtime")]),
-        Mode::Module { runtime: true, .. } => quote!(),
-        Mode::Module { runtime: false, .. } => quote!(#[cfg(any())]),
-    };
+    let runtime_cfg = runtime_cfg(mode);
     quote! {
         #runtime_cfg
         mod runtime_impl {
