@@ -231,7 +231,13 @@ mod tests {
     fn differences_are_exact_for_quadratics() {
         let t: Vec<Real> = (0..6).map(|k| k as Real * 0.01).collect();
         let f = |t: Real| 3.0 * t * t - 2.0 * t + 1.0;
-        let log = Log { t: t.clone(), q: t.iter().map(|&x| vec![f(x)]).collect(), qd: None, tau: vec![vec![0.0]; 6] };
+        let log = Log {
+            t: t.clone(),
+            q: t.iter().map(|&x| vec![f(x)]).collect(),
+            qd: None,
+            tau: vec![vec![0.0]; 6],
+            ..Log::default()
+        };
         let mut qd = [0.0];
         for k in 0..6 {
             difference(&log, k, &mut qd);

@@ -1,6 +1,12 @@
 //! Joint logs for offline detection: CSV with a header row `t,q1..qn,qd1..qdn,tau1..taun`
 //! (SI units; the `qd` columns may be absent), the format of `DESIGN.md` ("Logs for offline
 //! detection").
+//!
+//! Logs of elastic-joint robots (`resgen simulate --elastic`) have optional groups of columns after
+//! those: `theta1..thetan` (motor positions through the gear), `thetad1..thetadn` (motor
+//! velocities) and `tauJ1..tauJn` (measured joint torques), in this order, each group with all `n`
+//! columns or none (a partial group is an error that names the missing column). Without them the
+//! format is the rigid one, unchanged. Column names are read case-insensitively.
 
 use std::path::Path;
 
@@ -18,7 +24,17 @@ pub struct Log {
     pub qd: Option<Vec<Vec<Real>>>,
     /// Motor torques per sample.
     pub tau: Vec<Vec<Real>>,
+    /// Motor positions `θ` per sample (elastic joints), when the log has them.
+    pub theta: Option<Vec<Vec<Real>>>,
+    /// Motor velocities `θ̇` per sample (elastic joints), when the log has them.
+    pub thetad: Option<Vec<Vec<Real>>>,
+    /// Measured joint torques `τ_J` per sample (elastic joints), when the log has them.
+    pub tau_j: Option<Vec<Vec<Real>>>,
 }
+
+/// The column groups of a log, in their order: prefix as written, whether it may be absent.
+const GROUPS: [(&str, bool); 6] =
+    [("q", false), ("qd", true), ("tau", false), ("theta", true), ("thetad", true), ("tauJ", true)];
 
 /// Why a log could not be read.
 #[derive(Debug, thiserror::Error)]
@@ -46,15 +62,35 @@ pub enum LogError {
 }
 
 impl Log {
-    /// The measured part of a simulation run (`t, q, qd, tau` of each [`Sample`]), the input of
-    /// offline detection; the velocities are kept when `with_velocity`.
+    /// The measured part of a simulation run (`t, q, qd, tau` of each [`Sample`], and `theta,
+    /// thetad, tauJ` of an elastic run's), the input of offline detection; the velocities (`qd`,
+    /// `thetad`) are kept when `with_velocity`.
     pub fn from_samples(samples: &[Sample], with_velocity: bool) -> Log {
+        let elastic = !samples.is_empty() && samples.iter().all(|s| s.elastic.is_some());
+        let motor = |f: fn(&crate::sim::ElasticMeasurement) -> &Vec<Real>| {
+            elastic.then(|| samples.iter().filter_map(|s| s.elastic.as_ref()).map(|e| f(e).clone()).collect())
+        };
         Log {
             t: samples.iter().map(|s| s.t).collect(),
             q: samples.iter().map(|s| s.q.clone()).collect(),
             qd: with_velocity.then(|| samples.iter().map(|s| s.qd.clone()).collect()),
             tau: samples.iter().map(|s| s.tau.clone()).collect(),
+            theta: motor(|e| &e.theta),
+            thetad: if with_velocity { motor(|e| &e.thetad) } else { None },
+            tau_j: motor(|e| &e.tau_j),
         }
+    }
+
+    /// The groups of columns after `t`, in order, with their values when the log has them.
+    fn groups(&self) -> [(&'static str, Option<&Vec<Vec<Real>>>); 6] {
+        [
+            ("q", Some(&self.q)),
+            ("qd", self.qd.as_ref()),
+            ("tau", Some(&self.tau)),
+            ("theta", self.theta.as_ref()),
+            ("thetad", self.thetad.as_ref()),
+            ("tauJ", self.tau_j.as_ref()),
+        ]
     }
 
     /// Number of joints.
@@ -85,8 +121,9 @@ impl Log {
     /// Parses CSV text for a robot with `n` joints (`file` names the source in errors).
     ///
     /// # Errors
-    /// A header that is not `t,q1..qn[,qd1..qdn],tau1..taun`, a row with the wrong number of
-    /// fields, a field that is not a finite number, or times that do not increase.
+    /// A header that is not `t,q1..qn[,qd1..qdn],tau1..taun[,theta1..thetan][,thetad1..thetadn]
+    /// [,tauJ1..tauJn]` (a partial optional group names its missing column), a row with the wrong
+    /// number of fields, a field that is not a finite number, or times that do not increase.
     pub fn parse(text: &str, file: &str, n: usize) -> Result<Log, LogError> {
         let fmt = |line: usize, message: String| LogError::Format { file: file.into(), line, message };
         let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
@@ -94,26 +131,10 @@ impl Log {
             return Err(fmt(1, "the log is empty; expected a header row t,q1..qn,qd1..qdn,tau1..taun".into()));
         };
         let cols: Vec<String> = header.split(',').map(|c| c.trim().to_ascii_lowercase()).collect();
-        let names = |p: &str| (1..=n).map(|i| format!("{p}{i}")).collect::<Vec<_>>();
-        let with_qd: Vec<String> =
-            std::iter::once("t".to_string()).chain(names("q")).chain(names("qd")).chain(names("tau")).collect();
-        let without: Vec<String> = std::iter::once("t".to_string()).chain(names("q")).chain(names("tau")).collect();
-        let has_qd = if cols == with_qd {
-            true
-        } else if cols == without {
-            false
-        } else {
-            return Err(fmt(
-                1,
-                format!(
-                    "header `{}` does not match the robot's {n} joints; expected `{}` (or without the qd columns)",
-                    header.trim(),
-                    with_qd.join(",")
-                ),
-            ));
-        };
+        let present = header_groups(&cols, n).map_err(|m| fmt(1, m.unwrap_or_else(|| mismatch(header, n))))?;
         let width = cols.len();
-        let mut log = Log { qd: has_qd.then(Vec::new), ..Log::default() };
+        let mut values: [Option<Vec<Vec<Real>>>; 6] = std::array::from_fn(|g| present[g].then(Vec::new));
+        let mut t = Vec::new();
         for (idx, line) in lines {
             let lineno = idx + 1;
             let fields: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -127,24 +148,26 @@ impl Log {
                     _ => return Err(fmt(lineno, format!("column `{}`: `{f}` is not a finite number", cols[k]))),
                 }
             }
-            if let Some(&last) = log.t.last()
+            if let Some(&last) = t.last()
                 && v[0] <= last
             {
                 return Err(fmt(lineno, format!("time {} does not increase (previous {last})", v[0])));
             }
-            log.t.push(v[0]);
-            log.q.push(v[1..1 + n].to_vec());
-            let mut at = 1 + n;
-            if let Some(qd) = &mut log.qd {
-                qd.push(v[at..at + n].to_vec());
+            t.push(v[0]);
+            let mut at = 1;
+            for group in values.iter_mut().flatten() {
+                group.push(v[at..at + n].to_vec());
                 at += n;
             }
-            log.tau.push(v[at..at + n].to_vec());
         }
-        if log.t.is_empty() {
+        if t.is_empty() {
             return Err(fmt(1, "the log has a header but no samples".into()));
         }
-        Ok(log)
+        let [q, qd, tau, theta, thetad, tau_j] = values;
+        let (Some(q), Some(tau)) = (q, tau) else {
+            return Err(fmt(1, mismatch(header, n)));
+        };
+        Ok(Log { t, q, qd, tau, theta, thetad, tau_j })
     }
 
     /// Reads a CSV log file.
@@ -161,8 +184,9 @@ impl Log {
     /// CSV text of the log (shortest round-trip number formatting).
     pub fn to_csv(&self) -> String {
         let n = self.dof();
+        let groups = self.groups();
         let mut s = String::from("t");
-        for p in ["q"].iter().chain(if self.qd.is_some() { ["qd"].iter() } else { [].iter() }).chain(["tau"].iter()) {
+        for (p, _) in groups.iter().filter(|(_, v)| v.is_some()) {
             for i in 1..=n {
                 s.push_str(&format!(",{p}{i}"));
             }
@@ -170,15 +194,70 @@ impl Log {
         s.push('\n');
         for k in 0..self.len() {
             s.push_str(&format!("{}", self.t[k]));
-            let rows = [Some(&self.q[k]), self.qd.as_ref().map(|v| &v[k]), Some(&self.tau[k])];
-            for row in rows.into_iter().flatten() {
-                for x in row {
+            for (_, v) in &groups {
+                for x in v.iter().flat_map(|v| &v[k]) {
                     s.push_str(&format!(",{x}"));
                 }
             }
             s.push('\n');
         }
         s
+    }
+}
+
+/// The message for a header whose mandatory columns do not fit `n` joints.
+fn mismatch(header: &str, n: usize) -> String {
+    let names = |p: &str| (1..=n).map(|i| format!(",{p}{i}")).collect::<String>();
+    format!(
+        "header `{}` does not match the robot's {n} joints; expected `t{}{}{}` (or without the qd columns), \
+         optionally followed by the elastic joints' theta1..theta{n}, thetad1..thetad{n}, tauJ1..tauJ{n}",
+        header.trim(),
+        names("q"),
+        names("qd"),
+        names("tau")
+    )
+}
+
+/// Which of [`GROUPS`] the lower-cased header `cols` has for `n` joints. `Err(None)`: the
+/// mandatory columns do not fit (the caller says what is expected); `Err(Some(m))`: a partial
+/// optional group or an unknown column, `m` says which.
+fn header_groups(cols: &[String], n: usize) -> Result<[bool; 6], Option<String>> {
+    if cols.first().map(String::as_str) != Some("t") {
+        return Err(None);
+    }
+    // The column's name without its joint number.
+    let prefix = |c: &str| c.trim_end_matches(|ch: char| ch.is_ascii_digit()).to_string();
+    let mut present = [false; 6];
+    let mut at = 1;
+    for (g, (p, optional)) in GROUPS.iter().enumerate() {
+        let lower = p.to_ascii_lowercase();
+        if cols.get(at).map(|c| prefix(c)) != Some(lower.clone()) {
+            if *optional {
+                continue;
+            }
+            return Err(None);
+        }
+        for i in 1..=n {
+            if cols.get(at + i - 1).map(String::as_str) != Some(&format!("{lower}{i}")) {
+                if !optional {
+                    return Err(None);
+                }
+                let found = cols.get(at + i - 1).map_or("the end of the header".to_string(), |c| format!("`{c}`"));
+                return Err(Some(format!(
+                    "column `{p}{i}` is missing (found {found}): give all {n} {p} columns {p}1..{p}{n} or none"
+                )));
+            }
+        }
+        present[g] = true;
+        at += n;
+    }
+    match cols.get(at) {
+        None => Ok(present),
+        Some(c) if GROUPS.iter().any(|(p, opt)| *opt && prefix(c) == p.to_ascii_lowercase()) => Err(Some(format!(
+            "column `{c}` is out of place or repeated: the optional columns come after tau1..tau{n}, in the order \
+             qd (before tau), theta, thetad, tauJ, each group once"
+        ))),
+        Some(_) => Err(None),
     }
 }
 
@@ -193,6 +272,7 @@ mod tests {
             q: vec![vec![0.1, 0.2], vec![0.1000001, 0.2]],
             qd: Some(vec![vec![0.0, 1.0], vec![0.5, -1.0]]),
             tau: vec![vec![1.5, -2.0], vec![1.25, 3.0]],
+            ..Log::default()
         };
         let text = log.to_csv();
         assert!(text.starts_with("t,q1,q2,qd1,qd2,tau1,tau2\n"));
@@ -209,5 +289,70 @@ mod tests {
         let e = Log::parse("t,q1,tau1\n0,1\n", "x.csv", 1).unwrap_err().to_string();
         assert!(e.contains("2 fields"), "{e}");
         assert!(Log::parse("", "x.csv", 1).is_err());
+    }
+
+    fn elastic_log() -> Log {
+        Log {
+            t: vec![0.0, 0.001],
+            q: vec![vec![0.1, 0.2], vec![0.1000001, 0.2]],
+            qd: Some(vec![vec![0.0, 1.0], vec![0.5, -1.0]]),
+            tau: vec![vec![1.5, -2.0], vec![1.25, 3.0]],
+            theta: Some(vec![vec![0.11, 0.19], vec![0.1100002, 0.19]]),
+            thetad: Some(vec![vec![0.01, 1.1], vec![0.6, -0.9]]),
+            tau_j: Some(vec![vec![1.4, -1.9], vec![1.2, 2.9]]),
+        }
+    }
+
+    #[test]
+    fn elastic_columns_round_trip_in_any_combination() {
+        let full = elastic_log();
+        let text = full.to_csv();
+        let header = "t,q1,q2,qd1,qd2,tau1,tau2,theta1,theta2,thetad1,thetad2,tauJ1,tauJ2\n";
+        assert!(text.starts_with(header), "{text}");
+        assert_eq!(Log::parse(&text, "x.csv", 2).unwrap(), full);
+        for mask in 0..16u32 {
+            let mut log = full.clone();
+            let bit = |b: u32| mask & (1 << b) != 0;
+            if bit(0) {
+                log.qd = None;
+            }
+            if bit(1) {
+                log.theta = None;
+            }
+            if bit(2) {
+                log.thetad = None;
+            }
+            if bit(3) {
+                log.tau_j = None;
+            }
+            assert_eq!(Log::parse(&log.to_csv(), "x.csv", 2).unwrap(), log, "mask {mask}");
+        }
+        // Without the elastic columns the text is the rigid format.
+        let mut rigid = full.clone();
+        (rigid.theta, rigid.thetad, rigid.tau_j) = (None, None, None);
+        assert!(rigid.to_csv().starts_with("t,q1,q2,qd1,qd2,tau1,tau2\n0,0.1,0.2,0,1,1.5,-2\n"), "{}", rigid.to_csv());
+    }
+
+    #[test]
+    fn partial_or_misplaced_elastic_groups_name_the_column() {
+        let rows = |cols: usize| (0..2).map(|k| format!("{k}{}\n", ",1".repeat(cols - 1))).collect::<String>();
+        let case = |header: &str| {
+            let cols = header.split(',').count();
+            Log::parse(&format!("{header}\n{}", rows(cols)), "x.csv", 2).unwrap_err().to_string()
+        };
+        let e = case("t,q1,q2,tau1,tau2,theta1,thetad1,thetad2");
+        assert!(e.contains("x.csv:1") && e.contains("`theta2` is missing") && e.contains("`thetad1`"), "{e}");
+        let e = case("t,q1,q2,tau1,tau2,theta1,theta2,tauJ1");
+        assert!(e.contains("`tauJ2` is missing") && e.contains("the end of the header"), "{e}");
+        let e = case("t,q1,q2,tau1,tau2,thetad1,thetad2,theta1,theta2");
+        assert!(e.contains("`theta1` is out of place"), "{e}");
+        let e = case("t,q1,q2,tau1,tau2,theta2,theta1");
+        assert!(e.contains("`theta1` is missing") && e.contains("`theta2`"), "{e}");
+        let e = case("t,q1,q2,tau1,tau2,speed1,speed2");
+        assert!(e.contains("does not match the robot's 2 joints") && e.contains("tauJ1..tauJ2"), "{e}");
+        // Case-insensitive names, as the rigid columns.
+        let log = Log::parse(&format!("T,Q1,Q2,TAU1,TAU2,TAUJ1,TAUJ2\n{}", rows(7)), "x.csv", 2).unwrap();
+        assert_eq!(log.tau_j, Some(vec![vec![1.0, 1.0]; 2]));
+        assert_eq!((log.theta, log.thetad, log.qd), (None, None, None));
     }
 }

@@ -125,8 +125,8 @@ pub(super) fn last_sample_time(s: &Scenario) -> Real {
     (steps * s.control_dt * 1e9).round() / 1e9
 }
 
-/// Duration, control period, substeps and the limits of one run.
-fn timing(dof: usize, s: &Scenario) -> Result<(), InvalidValue> {
+/// Duration, control period, substeps and the limits of one run, with `bytes` of memory a sample.
+fn timing(dof: usize, bytes: usize, s: &Scenario) -> Result<(), InvalidValue> {
     non_negative("duration", s.duration)?;
     finite("control_dt", s.control_dt)?;
     if !(MIN_CONTROL_DT..=MAX_DURATION).contains(&s.control_dt) {
@@ -135,9 +135,8 @@ fn timing(dof: usize, s: &Scenario) -> Result<(), InvalidValue> {
         return Err(invalid("control_dt", s.control_dt, Problem::OutOfRange { range, why }));
     }
     let samples = (s.duration / s.control_dt).round() + 1.0;
-    let max = max_samples(dof);
+    let max = SAMPLE_MEMORY / bytes;
     if samples > max as Real {
-        let bytes = bytes_per_sample(dof);
         let problem = Problem::TooManySamples { control_dt: s.control_dt, samples, max, dof, bytes };
         return Err(invalid("duration", s.duration, problem));
     }
@@ -213,7 +212,13 @@ fn faults(s: &Scenario, last: Real) -> Result<(), InvalidValue> {
 /// Checks every value of `s` (sizes checked first, by [`sizes`]): see [`InvalidValue`] and the
 /// limits of this module.
 pub(crate) fn values(robot: &Robot, s: &Scenario) -> Result<(), InvalidValue> {
-    timing(robot.dof(), s)?;
+    values_with_memory(robot, s, bytes_per_sample(robot.dof()))
+}
+
+/// [`values`] with `bytes` of memory a sample (an elastic robot's samples also hold its motor
+/// side: they count as those of a robot with twice the joints).
+pub(super) fn values_with_memory(robot: &Robot, s: &Scenario, bytes: usize) -> Result<(), InvalidValue> {
+    timing(robot.dof(), bytes, s)?;
     let range = Some((STATE_BOUND, "the physical range of the simulator: beyond it a run counts as diverged"));
     per_joint(robot, "q0", &s.q0, false, range)?;
     per_joint(robot, "qd0", &s.qd0, false, range)?;

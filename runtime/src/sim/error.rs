@@ -70,6 +70,15 @@ pub enum Problem {
         /// Integration steps the run would take.
         steps: Real,
     },
+    /// The stiffest mode of an elastic-joint robot needs more integration steps than one run may
+    /// take: its rate `rate` (rad/s or 1/s) asks for `substeps` steps per control period
+    /// (`rate · h ≤ 0.5`, [`STEP_RATE`](super::STEP_RATE)).
+    StiffJoints {
+        /// The fastest rate of the joints' springs and dampers at `q0`.
+        rate: Real,
+        /// Integration steps the run would take.
+        steps: Real,
+    },
 }
 
 /// A large count as an integer, or in scientific notation beyond 10⁹.
@@ -130,6 +139,16 @@ impl fmt::Display for Problem {
                 count(*steps),
                 count(super::MAX_STEPS as Real),
             ),
+            Problem::StiffJoints { rate, steps } => write!(
+                f,
+                "is too few for the stiffest elastic joint (its mode at q0 has the rate {} 1/s and needs an \
+                 integration step h ≤ {} / rate), and the {} integration steps that needs are more than one run \
+                 takes ({}): shorten the duration or split the run, or lower the stiffness or damping",
+                Num(*rate),
+                super::STEP_RATE,
+                count(*steps),
+                count(super::MAX_STEPS as Real),
+            ),
         }
     }
 }
@@ -168,6 +187,9 @@ pub enum Singularity {
     /// The joint moves no inertia that the joints before it do not move too (e.g. a massless link
     /// between two coaxial joints).
     Dependent,
+    /// The joint is a rotor (an elastic joint's motor side) without inertia about its spin axis
+    /// (`rotor_inertia = 0`): its acceleration is undetermined.
+    NoRotorInertia,
 }
 
 impl fmt::Display for Singularity {
@@ -182,6 +204,11 @@ impl fmt::Display for Singularity {
                 f,
                 "it moves no inertia that the joints before it do not move too (a massless link between coaxial \
                  joints?); give the links between them a mass and inertia, or lock the joint"
+            ),
+            Singularity::NoRotorInertia => write!(
+                f,
+                "the rotor has no inertia about its spin axis, so the motor acceleration is undetermined; give the \
+                 joint's rotor_inertia a value > 0"
             ),
         }
     }
@@ -295,6 +322,17 @@ pub enum ScenarioError {
         /// Its value.
         value: Real,
     },
+    /// Computed torque was asked of an elastic-joint robot.
+    ///
+    /// The computed-torque law linearizes the rigid model; an elastic robot needs its own
+    /// (e.g. a fourth-order feedback linearization). Use `kind = "pd_gravity"` (motor-side PD with
+    /// gravity compensation), or simulate the robot as rigid (in `resgen simulate`: without
+    /// `--elastic`).
+    #[error(
+        "scenario: controller.kind = \"computed_torque\" needs the rigid model and does not apply to elastic joints; \
+         use kind = \"pd_gravity\" (motor-side PD + gravity compensation), or simulate the robot as rigid"
+    )]
+    ElasticComputedTorque,
     /// An algorithm was called with buffers of the wrong size (cannot occur: the scenario's sizes
     /// are checked first; a bug in resgen).
     #[error("scenario: internal error (a bug in resgen): {0}")]

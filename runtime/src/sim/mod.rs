@@ -12,10 +12,13 @@
 //! every value, the limits of one run, [`max_samples`]; the inertia matrix at `q0`), and a
 //! non-finite quantity, a singular inertia matrix or a diverging state ends it with an error that
 //! gives the time and the quantity ([`ScenarioError`]). Parts: `plant` (forward dynamics and
-//! integration), `control` (the control laws), `check`, `error`.
+//! integration), `control` (the control laws), `check`, `error`, and `elastic`: the same for a
+//! robot with elastic joints ([`simulate_elastic`]: motor-side PD + gravity compensation, the step
+//! size chosen for the stiffest joint).
 
 mod check;
 mod control;
+mod elastic;
 mod error;
 mod plant;
 
@@ -27,6 +30,7 @@ pub use self::check::{
 #[cfg(feature = "io")]
 pub(crate) use self::check::{model_error as check_model_error, values as check_values};
 use self::control::ControlLaw;
+pub use self::elastic::{ElasticMeasurement, ElasticRun, STEP_RATE, simulate_elastic};
 pub use self::error::{InvalidValue, Problem, ScenarioError, Singularity};
 use self::plant::{Plant, diverged, finite};
 use crate::Robot;
@@ -209,6 +213,8 @@ pub struct Sample {
     pub tau_ext: Vec<Real>,
     /// Ground truth: fault torque `τ_applied − τ_commanded`.
     pub tau_fault: Vec<Real>,
+    /// The motor side of an elastic-joint robot ([`simulate_elastic`]); `None` for a rigid robot.
+    pub elastic: Option<ElasticMeasurement>,
 }
 
 /// Runs `scenario` on `plant` (the true robot), with the controller computed on `controller_model`
@@ -273,10 +279,7 @@ fn sample(
 ) -> Result<(Sample, Vec<Real>), ScenarioError> {
     let (plant, n, s) = (p.robot, q.len(), &scenario.sensors);
     // Measurement.
-    let mut qm: Vec<Real> = q.iter().map(|v| v + s.q_noise * rng.normal()).collect();
-    if s.encoder_step > 0.0 {
-        qm.iter_mut().for_each(|v| *v = (*v / s.encoder_step).round() * s.encoder_step);
-    }
+    let qm = measure_positions(rng, q, s.q_noise, s.encoder_step);
     let qdm: Vec<Real> = qd.iter().map(|v| v + s.qd_noise * rng.normal()).collect();
     finite(plant, t, &qm, "measured position q", "sensors.q_noise or encoder_step is too large")?;
     finite(plant, t, &qdm, "measured velocity q̇", "sensors.qd_noise is too large")?;
@@ -290,14 +293,7 @@ fn sample(
         "the controller's gains, the reference or the sensors' noise are too large",
     )?;
     // Faults act between the command and the joint.
-    let mut applied = tau.clone();
-    for f in scenario.faults.iter().filter(|f| t >= f.start) {
-        match f.kind {
-            FaultKind::Bias(b) => applied[f.joint] += b,
-            FaultKind::LossOfEffectiveness(e) => applied[f.joint] *= e,
-            FaultKind::TotalLoss => applied[f.joint] = 0.0,
-        }
-    }
+    let applied = apply_faults(scenario, t, &tau);
     let tau_fault: Vec<Real> = applied.iter().zip(&tau).map(|(a, c)| a - c).collect();
     let hint = "a fault's bias is too large";
     finite(plant, t, &applied, "applied torque τ", hint)?;
@@ -305,8 +301,32 @@ fn sample(
     let tau_ext: Vec<Real> = p.contacts(&scenario.contacts, q, t)?.iter().copied().collect();
     let taum: Vec<Real> = tau.iter().map(|v| v + s.tau_noise * rng.normal()).collect();
     finite(plant, t, &taum, "measured torque τ", "sensors.tau_noise is too large")?;
-    let sample = Sample { t, q: qm, qd: qdm, tau: taum, q_true: q.to_vec(), tau_ext, tau_fault };
+    let sample = Sample { t, q: qm, qd: qdm, tau: taum, q_true: q.to_vec(), tau_ext, tau_fault, elastic: None };
     Ok((sample, applied))
+}
+
+/// The torque the motors apply at time `t` for the commanded `tau`: the faults active at `t` act
+/// between the command and the joint.
+pub(super) fn apply_faults(scenario: &Scenario, t: Real, tau: &[Real]) -> Vec<Real> {
+    let mut applied = tau.to_vec();
+    for f in scenario.faults.iter().filter(|f| t >= f.start) {
+        match f.kind {
+            FaultKind::Bias(b) => applied[f.joint] += b,
+            FaultKind::LossOfEffectiveness(e) => applied[f.joint] *= e,
+            FaultKind::TotalLoss => applied[f.joint] = 0.0,
+        }
+    }
+    applied
+}
+
+/// Measured positions: `values` plus noise of standard deviation `sigma`, quantized to `step`
+/// when `step > 0`.
+pub(super) fn measure_positions(rng: &mut SplitMix64, values: &[Real], sigma: Real, step: Real) -> Vec<Real> {
+    let mut m: Vec<Real> = values.iter().map(|v| v + sigma * rng.normal()).collect();
+    if step > 0.0 {
+        m.iter_mut().for_each(|v| *v = (*v / step).round() * step);
+    }
+    m
 }
 
 /// A copy of `description` with multiplicative errors on every link's mass, CoM and rotational

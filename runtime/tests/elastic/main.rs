@@ -6,6 +6,7 @@ mod observers;
 mod properties;
 mod reference;
 mod sidecar;
+mod sim;
 
 use resgen_runtime::Robot;
 use resgen_runtime::model::elastic::ElasticRobot;
