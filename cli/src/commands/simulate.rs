@@ -1,5 +1,7 @@
 //! `resgen simulate`: runs a scenario file ([`resgen_runtime::io::scenario`]) on a robot and writes
-//! the log that `resgen detect` reads, plus the ground truth.
+//! the log that `resgen detect` reads, plus the ground truth. An elastic-joint robot (`--elastic`,
+//! or a DH table's elastic fields) runs [`simulate_elastic`] and its log gains the columns
+//! `theta1..n`, `thetad1..n`, `tauJ1..n`.
 
 use std::path::{Path, PathBuf};
 
@@ -8,10 +10,11 @@ use resgen_runtime::Robot;
 use resgen_runtime::io::log::Log;
 use resgen_runtime::io::scenario;
 use resgen_runtime::model::RobotBuilder;
-use resgen_runtime::sim::{Sample, Scenario, simulate, with_model_error};
+use resgen_runtime::model::elastic::{ElasticModel, ElasticRobot};
+use resgen_runtime::sim::{Sample, Scenario, simulate, simulate_elastic, with_model_error};
 
 use crate::error::Error;
-use crate::robot::RobotArgs;
+use crate::robot::{ElasticArgs, RobotArgs};
 
 /// Arguments of `resgen simulate`.
 #[derive(Debug, Args)]
@@ -22,15 +25,20 @@ pub struct SimulateArgs {
     /// Scenario file (TOML, or JSON by extension); format in `resgen_runtime::io::scenario`.
     #[arg(long, value_name = "SCENARIO")]
     pub scenario: PathBuf,
-    /// Output log (CSV `t,q1..qn,qd1..qdn,tau1..taun`).
+    /// Output log (CSV `t,q1..qn,qd1..qdn,tau1..taun`; elastic joints add
+    /// `theta1..thetan,thetad1..thetadn,tauJ1..tauJn`).
     #[arg(long, value_name = "LOG.csv")]
     pub out: PathBuf,
     /// Also write the ground truth (CSV `t,tau_ext1..n,tau_fault1..n,contact`).
     #[arg(long, value_name = "TRUTH.csv")]
     pub truth: Option<PathBuf>,
-    /// Leave the qd columns out of the log (positions and torques only).
+    /// Leave the qd (and thetad) columns out of the log (positions and torques only).
     #[arg(long)]
     pub no_velocity: bool,
+    /// Elastic joints: the robot is simulated with its motors behind the joints' springs
+    /// (controller: motor-side PD + gravity compensation).
+    #[command(flatten)]
+    pub elastic: ElasticArgs,
 }
 
 /// `resgen simulate`: loads the robot (warnings on stderr), simulates the scenario, writes the log
@@ -41,11 +49,21 @@ pub struct SimulateArgs {
 /// when an output file cannot be written.
 pub fn run(args: &SimulateArgs) -> Result<(), Error> {
     crate::output::check_outputs(
-        &[("the robot file", Some(&args.robot.robot)), ("--scenario", Some(&args.scenario))],
+        &[
+            ("the robot file", Some(&args.robot.robot)),
+            ("--scenario", Some(&args.scenario)),
+            ("--elastic", args.elastic.elastic.as_deref()),
+        ],
         &[("--out", Some(&args.out)), ("--truth", args.truth.as_deref())],
     )?;
     let (description, robot) = args.robot.load_with_description()?;
-    let (log, truth) = simulate_files(&robot, &description, &args.scenario, !args.no_velocity)?;
+    let (log, truth) = match args.elastic.load(&robot, &args.robot.robot)? {
+        Some(elastic) => {
+            let model = args.elastic.model();
+            simulate_elastic_files(&elastic, model, &description, &args.scenario, !args.no_velocity)?
+        }
+        None => simulate_files(&robot, &description, &args.scenario, !args.no_velocity)?,
+    };
     write(&args.out, &log)?;
     if let Some(path) = &args.truth {
         write(path, &truth)?;
@@ -80,6 +98,44 @@ pub fn simulate_files(
     let samples = simulate(robot, &controller_model, &sf.scenario).map_err(failed)?;
     let log = Log::from_samples(&samples, with_velocity);
     Ok((log.to_csv(), truth_csv(&samples, &sf.scenario)))
+}
+
+/// Simulates the elastic robot `plant` under `model` (the controller's model perturbed as the
+/// scenario says, with the plant's elastic parameters); returns the log CSV (with the columns
+/// `theta`, `thetad` (when `with_velocity`), `tauJ`) and the ground-truth CSV (as
+/// [`simulate_files`], `tau_ext` being `τ_C`). Says on stderr how many integration steps a control
+/// period took.
+///
+/// # Errors
+/// As [`simulate_files`].
+pub fn simulate_elastic_files(
+    plant: &ElasticRobot,
+    model: ElasticModel,
+    description: &RobotBuilder,
+    scenario_path: &Path,
+    with_velocity: bool,
+) -> Result<(String, String), Error> {
+    let sf = scenario::read(scenario_path, plant.robot())?;
+    let failed = |source| Error::Simulate { scenario: scenario_path.to_path_buf(), source };
+    let controller_model = match sf.model_error {
+        Some(m) => {
+            let rigid = with_model_error(description, m.min, m.max, m.seed).map_err(failed)?;
+            let params: Vec<_> =
+                plant.robot().joints().iter().map(|j| j.name.clone()).zip(plant.joints().iter().copied()).collect();
+            ElasticRobot::new(rigid, &params, &scenario_path.display().to_string())?
+        }
+        None => plant.clone(),
+    };
+    let run = simulate_elastic(plant, &controller_model, model, &sf.scenario).map_err(failed)?;
+    eprintln!(
+        "resgen simulate: elastic joints ({} model): {} integration steps per control period (fastest spring or \
+         damper rate {:.4e} 1/s)",
+        model.name(),
+        run.substeps,
+        run.rate
+    );
+    let log = Log::from_samples(&run.samples, with_velocity);
+    Ok((log.to_csv(), truth_csv(&run.samples, &sf.scenario)))
 }
 
 /// The ground truth of a run as CSV (`t,tau_ext1..n,tau_fault1..n,contact`).
