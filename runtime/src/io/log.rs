@@ -225,6 +225,10 @@ fn header_groups(cols: &[String], n: usize) -> Result<[bool; 6], Option<String>>
     if cols.first().map(String::as_str) != Some("t") {
         return Err(None);
     }
+    if n == 0 {
+        // No joints: every group is empty, the rigid ones count as present (as `t` alone reads).
+        return if cols.len() == 1 { Ok([true, true, true, false, false, false]) } else { Err(None) };
+    }
     // The column's name without its joint number.
     let prefix = |c: &str| c.trim_end_matches(|ch: char| ch.is_ascii_digit()).to_string();
     let mut present = [false; 6];
@@ -289,6 +293,9 @@ mod tests {
         let e = Log::parse("t,q1,tau1\n0,1\n", "x.csv", 1).unwrap_err().to_string();
         assert!(e.contains("2 fields"), "{e}");
         assert!(Log::parse("", "x.csv", 1).is_err());
+        // A robot without joints: `t` alone.
+        let empty = Log::parse("t\n0\n0.001\n", "x.csv", 0).unwrap();
+        assert_eq!((empty.len(), empty.to_csv().as_str()), (2, "t\n0\n0.001\n"));
     }
 
     fn elastic_log() -> Log {
