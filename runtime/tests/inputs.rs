@@ -34,7 +34,10 @@ fn scratch(tag: &str) -> PathBuf {
 }
 
 /// Every reader of a path, as `(kind of file, reader)`; each returns its error message.
-fn readers() -> Vec<(&'static str, Box<dyn Fn(&Path) -> Result<(), String>>)> {
+/// A reader under test: reads a path, the error as text.
+type Reader = Box<dyn Fn(&Path) -> Result<(), String>>;
+
+fn readers() -> Vec<(&'static str, Reader)> {
     let err = |e: &dyn std::fmt::Display| e.to_string();
     vec![
         ("robot file", Box::new(move |p: &Path| load(p, &LoadOptions::default()).map(drop).map_err(|e| err(&e)))),

@@ -66,6 +66,13 @@ pub enum DetectError {
         #[source]
         source: ObserverError,
     },
+    /// Elastic-joint detection cannot run as asked: the log lacks the columns of the residual
+    /// source, calibrated thresholds were given, or an energy residual does not fit the model.
+    #[error("{message}")]
+    Elastic {
+        /// What and what to do.
+        message: String,
+    },
     /// The observer refused a sample (e.g. a value that is not finite).
     #[error("sample {sample} (t = {t} s): {source}")]
     Observer {

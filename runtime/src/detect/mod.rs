@@ -45,6 +45,7 @@
 
 mod calibration;
 mod classify;
+pub mod elastic;
 mod error;
 mod events;
 mod localize;

@@ -15,8 +15,12 @@ use resgen_runtime::spatial::Real;
 
 use crate::error::Error;
 use crate::output::print_stdout;
-use crate::robot::RobotArgs;
+use crate::robot::{ElasticArgs, RobotArgs};
 use crate::values::positive;
+use resgen_runtime::detect::elastic::{best_source, detect_elastic};
+use resgen_runtime::dynamics::elastic::RuntimeElasticDynamics;
+use resgen_runtime::model::elastic::ElasticModel;
+use resgen_runtime::observers::elastic::TorqueSource;
 
 /// Arguments of `resgen detect`.
 #[derive(Debug, Args)]
@@ -82,6 +86,28 @@ pub struct DetectArgs {
     /// Plot the residuals with their thresholds and the events (SVG).
     #[arg(long, value_name = "OUT.svg")]
     pub plot: Option<PathBuf>,
+    /// Elastic joints: the log also has theta1..n (and optionally thetad1..n, tauJ1..n) columns.
+    #[command(flatten)]
+    pub elastic: ElasticArgs,
+    /// The elastic residual (with --elastic or an elastic DH table): `tauj` (measured joint
+    /// torques), `stiffness` (K(θ − q) + D(θ̇ − q̇)), `total` (total momentum and motor torque),
+    /// `complete` (stiffness with the complete model). Default: tauj if the log has tauJ columns,
+    /// else stiffness.
+    #[arg(long, value_enum)]
+    pub residual: Option<ResidualArg>,
+}
+
+/// The elastic residual of `resgen detect --residual` (seed 000).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ResidualArg {
+    /// Measured joint torques τ_J (no stiffness needed).
+    Tauj,
+    /// τ_J from the stiffness and the motor positions (no torque sensor).
+    Stiffness,
+    /// Total momentum p_q + p_θ with the motor torque.
+    Total,
+    /// The stiffness residual under the complete model (N(q)).
+    Complete,
 }
 
 /// Velocity source of `resgen detect`.
@@ -151,12 +177,36 @@ pub fn run(args: &DetectArgs) -> Result<(), Error> {
         ],
         &[("--residuals", args.residuals.as_deref()), ("--plot", args.plot.as_deref())],
     )?;
+    if let Some(sidecar) = &args.elastic.elastic {
+        crate::output::check_outputs(
+            &[("--elastic", Some(sidecar))],
+            &[("--residuals", args.residuals.as_deref()), ("--plot", args.plot.as_deref())],
+        )?;
+    }
     let robot = args.robot.load()?;
+    let elastic = args.elastic.load(&robot, &args.robot.robot)?;
+    if elastic.is_none() && args.residual.is_some() {
+        return Err(Error::ElasticModelOfRigid { robot: args.robot.robot.clone() });
+    }
     let log = Log::read(&args.log, robot.dof())?;
     let options = args.options(&log)?;
     let mut dynamics = RuntimeDynamics::new(robot.clone());
-    let det = detect(&robot, &mut dynamics, &log, &options)
-        .map_err(|source| Error::Detect { log: args.log.clone(), source })?;
+    let fail = |source| Error::Detect { log: args.log.clone(), source };
+    let det = match &elastic {
+        None => detect(&robot, &mut dynamics, &log, &options).map_err(fail)?,
+        Some(e) => {
+            let (source, model) = match (args.residual, args.elastic.model()) {
+                (Some(ResidualArg::Tauj), m) => (TorqueSource::JointTorque, m),
+                (Some(ResidualArg::Stiffness), m) => (TorqueSource::Stiffness, m),
+                (Some(ResidualArg::Total), m) => (TorqueSource::Total, m),
+                (Some(ResidualArg::Complete), _) => (TorqueSource::Stiffness, ElasticModel::Complete),
+                (None, m) => (best_source(&log).unwrap_or(TorqueSource::Stiffness), m),
+            };
+            eprintln!("resgen detect: elastic residual `{}`, {} model", source.name(), model.name());
+            let mut ed = RuntimeElasticDynamics::new(e.clone(), model);
+            detect_elastic(e, &mut ed, &mut dynamics, &log, &options, source).map_err(fail)?
+        }
+    };
     let events = events_json(&det)?;
     summarize(args, &options, &det);
     if let Some(path) = &args.residuals {

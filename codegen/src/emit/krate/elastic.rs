@@ -51,13 +51,16 @@ pub(super) fn constants(robot: &ElasticRobot, model: ElasticModel) -> TokenStrea
     }
 }
 
+/// How a function's result expression is built from its output expressions.
+type ResultExpr = Box<dyn Fn(&[TokenStream]) -> TokenStream>;
+
 /// One generated function: name, documentation and signature, outputs, input arrays, result.
 struct Function<'a> {
     name: &'static str,
     head: TokenStream,
     outputs: Vec<ExprId>,
     inputs: &'a [&'static str],
-    result: Box<dyn Fn(&[TokenStream]) -> TokenStream>,
+    result: ResultExpr,
 }
 
 /// The elastic functions, in emission order.
