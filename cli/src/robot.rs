@@ -64,6 +64,23 @@ impl RobotArgs {
         Ok(robot)
     }
 
+    /// Loads the robot as [`RobotArgs::load`] does, for a subcommand (`command`) that models the
+    /// joints as rigid: a robot file that gives elastic joints (a DH table's `stiffness` rows) gets
+    /// a warning saying they are not used.
+    ///
+    /// # Errors
+    /// As [`RobotArgs::load`].
+    pub fn load_rigid(&self, command: &str) -> Result<Robot, Error> {
+        let robot = self.load()?;
+        if !robot.elastic_params().is_empty() {
+            eprintln!(
+                "warning: {} gives elastic joints; `resgen {command}` models them as rigid (no springs, no rotors)",
+                self.robot.display()
+            );
+        }
+        Ok(robot)
+    }
+
     /// Loads the robot as [`RobotArgs::load`] does, without printing its warnings (for `resgen
     /// info`, which lists them).
     ///

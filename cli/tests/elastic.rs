@@ -124,3 +124,35 @@ fn info_lists_the_elastic_joints() {
     let rigid = resgen(&["info", &urdf]);
     assert!(!String::from_utf8_lossy(&rigid.stdout).contains("elastic joints"));
 }
+
+#[test]
+fn rigid_commands_say_they_ignore_elastic_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = "convention = \"modified\"\ngravity = [0, 0, -9.81]\n[[link]]\njoint = \"revolute\"\na = 0\nalpha = 0\nd = 0\n\
+                 mass = 1\ncom = [0.2, 0, 0]\ninertia = [0.01, 0.01, 0.01, 0, 0, 0]\nstiffness = 500\n";
+    let robot = dir.path().join("one.toml");
+    std::fs::write(&robot, table).unwrap();
+    let log = dir.path().join("free.csv");
+    let rows: String = (0..400)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            format!(
+                "{t},{},{},{}\n",
+                0.3 * (3.0 * t).sin(),
+                0.9 * (3.0 * t).cos(),
+                1.96 * (0.3 * (3.0 * t).sin()).cos()
+            )
+        })
+        .collect();
+    std::fs::write(&log, format!("t,q1,qd1,tau1\n{rows}")).unwrap();
+    let out_file = dir.path().join("th.json");
+    let out = resgen(&[
+        "calibrate",
+        robot.to_str().unwrap(),
+        "--log",
+        log.to_str().unwrap(),
+        "--out",
+        out_file.to_str().unwrap(),
+    ]);
+    assert!(stderr(&out).contains("gives elastic joints; `resgen calibrate` models them as rigid"), "{}", stderr(&out));
+}

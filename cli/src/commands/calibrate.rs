@@ -70,7 +70,7 @@ pub fn run(args: &CalibrateArgs) -> Result<(), Error> {
         &[("the robot file", Some(&args.robot.robot)), ("--log", Some(&args.log))],
         &[("--out", Some(&args.out))],
     )?;
-    let robot = args.robot.load()?;
+    let robot = args.robot.load_rigid("calibrate")?;
     let log = Log::read(&args.log, robot.dof())?;
     check_resolution(&robot, &log, args.resolution)?;
     let mut dynamics = RuntimeDynamics::new(robot.clone());
