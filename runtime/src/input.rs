@@ -175,22 +175,10 @@ pub fn limit_exceeded(size: u64, kind: Kind) -> std::io::Error {
 /// an [`InputError`] (as the source of the [`std::io::Error`]) for a path that is not a regular
 /// file or a file over the limit.
 pub fn read_text(path: &Path, kind: Kind) -> std::io::Result<String> {
-    let meta = std::fs::metadata(path)?;
-    if !meta.is_file() {
-        return Err(not_a_file(meta.file_type(), kind));
-    }
-    if meta.len() > kind.limit() {
-        return Err(too_large(meta.len(), kind));
-    }
-    let file = std::fs::File::open(path)?;
-    // The path may have been replaced between the two calls: check what was opened.
-    let meta = file.metadata()?;
-    if !meta.is_file() {
-        return Err(not_a_file(meta.file_type(), kind));
-    }
-    let mut text = String::with_capacity(usize::try_from(meta.len()).unwrap_or(0));
-    // A file that grows while it is read stops one byte past the limit.
-    file.take(kind.limit() + 1).read_to_string(&mut text)?;
+    // The reader stops one byte past the limit, so a file that grows while it is read is caught.
+    let mut file = open(path, kind)?;
+    let mut text = String::with_capacity(usize::try_from(file.get_ref().metadata()?.len()).unwrap_or(0));
+    file.read_to_string(&mut text)?;
     if text.len() as u64 > kind.limit() {
         return Err(too_large(text.len() as u64, kind));
     }

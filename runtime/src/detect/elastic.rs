@@ -94,7 +94,7 @@ pub fn detect_elastic<E: ElasticDynamics + ?Sized, D: Dynamics + ?Sized>(
             other => DetectError::Elastic { message: other.to_string() },
         }
     };
-    let mut cfg = ElasticMomentumConfig::from_robot(robot, options.gain, dt, source, 0.0);
+    let cfg = ElasticMomentumConfig::from_robot(robot, options.gain, dt, source, 0.0);
     let mut low = if options.classify {
         let mut c = cfg.clone();
         c.gains.iter_mut().for_each(|k| *k /= 10.0);
@@ -103,7 +103,6 @@ pub fn detect_elastic<E: ElasticDynamics + ?Sized, D: Dynamics + ?Sized>(
         None
     };
     let friction: Vec<Friction> = cfg.motor_friction.clone();
-    cfg.gains.iter_mut().for_each(|k| *k = options.gain);
     let mut momentum = ElasticMomentumObserver::new(cfg).map_err(setup("elastic momentum observer"))?;
     let mut energy = match options.energy {
         Some((k, _)) => {
