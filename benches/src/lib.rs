@@ -47,6 +47,16 @@ pub fn panda_robot() -> Robot {
     load(&path, &options).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
+/// [`panda_robot`] with the elastic joints of `robots/panda.elastic.toml`, i.e. the model of the
+/// `resgen-panda-elastic` crate.
+///
+/// # Panics
+/// When the sidecar file cannot be loaded.
+pub fn panda_elastic_robot() -> resgen_runtime::model::elastic::ElasticRobot {
+    let path = workspace_root().join("robots").join("panda.elastic.toml");
+    resgen_runtime::parse::elastic::load(&path, panda_robot()).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
 /// The [`CrateOptions`] the checked-in `resgen-panda` crate is generated with.
 pub fn panda_crate_options() -> CrateOptions {
     CrateOptions {

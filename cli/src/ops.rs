@@ -11,6 +11,7 @@ use std::fmt::Write;
 use resgen_codegen::passes::count::OpCount;
 use resgen_codegen::{CrateOptions, OpTable};
 use resgen_runtime::Robot;
+use resgen_runtime::model::elastic::{ElasticModel, ElasticRobot};
 
 use crate::error::Error;
 use crate::output::{Align, table};
@@ -29,15 +30,20 @@ pub const MAIN_FUNCTIONS: [&str; 10] = [
     "residual_terms",
 ];
 
-/// Generates `robot`'s crate in memory (nothing is written) and returns its op counts.
+/// Generates `robot`'s crate in memory (nothing is written) and returns its op counts; with
+/// `elastic`, the crate of the elastic-joint robot (rigid functions of the link robot, then the
+/// `elastic_*` functions of the model).
 ///
 /// # Errors
 /// When the emitted code does not parse (a bug in the code generator; the message names the robot).
-pub fn derive_ops(robot: &Robot) -> Result<OpTable, Error> {
+pub fn derive_ops(robot: &Robot, elastic: Option<(&ElasticRobot, ElasticModel)>) -> Result<OpTable, Error> {
     // The counts do not depend on the header label, the runtime path or the package name.
     let options =
         CrateOptions { source_label: String::new(), runtime_path: String::new(), package: None, standalone: false };
-    let krate = resgen_codegen::generate(robot, &options)?;
+    let krate = match elastic {
+        Some((e, model)) => resgen_codegen::generate_elastic(e, model, &options)?,
+        None => resgen_codegen::generate(robot, &options)?,
+    };
     Ok(krate.ops)
 }
 
@@ -86,12 +92,13 @@ pub fn render(ops: &OpTable) -> String {
     out
 }
 
-/// `resgen info --ops`: the op-count section appended to the info text.
+/// `resgen info --ops`: the op-count section appended to the info text (with the elastic-joint
+/// functions when `elastic` is given).
 ///
 /// # Errors
 /// As [`derive_ops`].
-pub fn section(robot: &Robot) -> Result<String, Error> {
-    let ops = derive_ops(robot)?;
+pub fn section(robot: &Robot, elastic: Option<(&ElasticRobot, ElasticModel)>) -> Result<String, Error> {
+    let ops = derive_ops(robot, elastic)?;
     let mut out = String::new();
     let _ = writeln!(
         out,

@@ -139,3 +139,63 @@ fn a_log_without_joint_torques_uses_the_stiffness() {
     let out = resgen(&["detect", "robots/ur5.urdf", "--log", log, "--residual", "tauj"]);
     assert_eq!(out.status.code(), Some(1));
 }
+
+/// Column `name` of a residual CSV written by `detect --residuals`, for rows with `t < t_end`.
+fn column_before(csv: &str, name: &str, t_end: f64) -> Vec<f64> {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let j = header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+    lines
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect::<Vec<_>>())
+        .filter(|row| row[0] < t_end)
+        .map(|row| row[j])
+        .collect()
+}
+
+#[test]
+fn the_total_residual_subtracts_the_motor_friction() {
+    let dir = tempfile::tempdir().unwrap();
+    // UR5's sidecar with motor-side friction on every joint.
+    let sidecar = std::fs::read_to_string(root().join("robots/ur5.elastic.toml")).unwrap();
+    let with_friction =
+        sidecar.replace("\nstiffness =", "\nmotor_viscous_friction = 0.5\nmotor_coulomb_friction = 0.3\nstiffness =");
+    assert_eq!(with_friction.matches("motor_viscous_friction").count(), 6);
+    let elastic = dir.path().join("ur5_friction.elastic.toml");
+    std::fs::write(&elastic, with_friction).unwrap();
+    let ur5 = ["robots/ur5.urdf", "--elastic", elastic.to_str().unwrap()];
+    let q0 = [0.0, -1.2, 1.4, -0.6, 1.2, 0.0];
+    // The simulated motors have this friction (`friction = true`).
+    let s = dir.path().join("s.toml");
+    std::fs::write(&s, format!("friction = true\n{}", scenario(&q0, 3, true))).unwrap();
+    let log = dir.path().join("friction.csv");
+    let mut a = vec!["simulate"];
+    a.extend(ur5);
+    a.extend(["--scenario", s.to_str().unwrap(), "--out", log.to_str().unwrap()]);
+    let out = resgen(&a);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let log = log.to_str().unwrap();
+    let peak = |no_friction: bool| {
+        let residuals = dir.path().join(format!("r{no_friction}.csv"));
+        let mut a = vec!["detect"];
+        a.extend(ur5);
+        a.extend(["--log", log, "--residual", "total", "--threshold", "50", "--residuals"]);
+        a.push(residuals.to_str().unwrap());
+        if no_friction {
+            a.push("--no-friction");
+        }
+        let out = resgen(&a);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        let said = if no_friction { "friction model not subtracted" } else { "friction model subtracted" };
+        assert!(stderr.contains(said), "{stderr}");
+        let csv = std::fs::read_to_string(&residuals).unwrap();
+        // Before the contact (0.3 s), after the start-up transient of the filter.
+        (1..=6)
+            .flat_map(|i| column_before(&csv, &format!("r{i}"), 0.29).into_iter().skip(100))
+            .fold(0.0_f64, |m, v| m.max(v.abs()))
+    };
+    let (subtracted, ignored) = (peak(false), peak(true));
+    // The moving motors' friction (0.5 θ̇ + 0.3 sign θ̇ N·m) shows in the
+    // residual when it is not subtracted, and is gone when it is.
+    assert!(subtracted * 20.0 < ignored, "subtracted {subtracted} vs not {ignored}");
+}

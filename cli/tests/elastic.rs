@@ -125,6 +125,40 @@ fn info_lists_the_elastic_joints() {
     assert!(!String::from_utf8_lossy(&rigid.stdout).contains("elastic joints"));
 }
 
+/// Total op count of `function` in the `--ops` table of `text`.
+fn ops_total(text: &str, function: &str) -> Option<usize> {
+    let line = text
+        .lines()
+        .skip_while(|l| !l.starts_with("operations"))
+        .find(|l| l.split_whitespace().next() == Some(function))?;
+    line.split_whitespace().last()?.parse().ok()
+}
+
+#[test]
+fn info_ops_counts_the_elastic_functions() {
+    let urdf = robot_path("ur5.urdf").display().to_string();
+    let sidecar = robot_path("ur5.elastic.toml").display().to_string();
+    let out = resgen(&["info", &urdf, "--elastic", &sidecar, "--ops"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let rigid = resgen(&["info", &urdf, "--ops"]);
+    let rigid = String::from_utf8_lossy(&rigid.stdout);
+    // The rigid functions of the link robot are unchanged; the elastic ones are listed after them.
+    assert_eq!(ops_total(&text, "mass_matrix"), ops_total(&rigid, "mass_matrix"));
+    let m = ops_total(&text, "mass_matrix").expect("mass_matrix row");
+    for f in ["elastic_mass_matrix", "elastic_coriolis_matrix", "elastic_residual_terms", "elastic_inverse_dynamics"] {
+        assert!(ops_total(&rigid, f).is_none(), "{f} in the rigid table");
+        let count = ops_total(&text, f).unwrap_or_else(|| panic!("no {f} row:\n{text}"));
+        assert!(count > 0, "{f}: {count}");
+    }
+    // 𝓜 holds M plus the rotors' terms: more operations than M.
+    assert!(ops_total(&text, "elastic_mass_matrix").unwrap() > m);
+    // Spong's model (no coupling N) is counted too.
+    let spong = resgen(&["info", &urdf, "--elastic", &sidecar, "--elastic-model", "spong", "--ops"]);
+    let spong = String::from_utf8_lossy(&spong.stdout);
+    assert!(ops_total(&spong, "elastic_residual_terms").is_some());
+}
+
 #[test]
 fn rigid_commands_say_they_ignore_elastic_rows() {
     let dir = tempfile::tempdir().unwrap();

@@ -33,20 +33,28 @@ pub struct GeneratedRobot {
     pub file: &'static str,
     /// Locked joints.
     pub locks: &'static [(&'static str, f64)],
+    /// Elastic-joint sidecar under `robots/` (complete model), for a crate with the elastic-joint
+    /// functions.
+    pub elastic: Option<&'static str>,
 }
 
 /// The crates in `generated/`, and how each is generated.
-pub const GENERATED: [GeneratedRobot; 5] = [
+pub const GENERATED: [GeneratedRobot; 6] = [
+    GeneratedRobot { dir: "panda", file: "panda.urdf", locks: PANDA_LOCKS, elastic: None },
+    GeneratedRobot { dir: "ur5", file: "ur5.urdf", locks: &[], elastic: None },
+    GeneratedRobot { dir: "double_pendulum", file: "double_pendulum.urdf", locks: &[], elastic: None },
+    GeneratedRobot { dir: "puma560", file: "puma560.toml", locks: &[], elastic: None },
+    GeneratedRobot { dir: "yumi_left", file: "yumi_left.toml", locks: &[], elastic: None },
     GeneratedRobot {
-        dir: "panda",
+        dir: "panda_elastic",
         file: "panda.urdf",
-        locks: &[("panda_finger_joint1", 0.0), ("panda_finger_joint2", 0.0)],
+        locks: PANDA_LOCKS,
+        elastic: Some("panda.elastic.toml"),
     },
-    GeneratedRobot { dir: "ur5", file: "ur5.urdf", locks: &[] },
-    GeneratedRobot { dir: "double_pendulum", file: "double_pendulum.urdf", locks: &[] },
-    GeneratedRobot { dir: "puma560", file: "puma560.toml", locks: &[] },
-    GeneratedRobot { dir: "yumi_left", file: "yumi_left.toml", locks: &[] },
 ];
+
+/// The Panda's finger joints, locked closed in the checked-in crates.
+const PANDA_LOCKS: &[(&str, f64)] = &[("panda_finger_joint1", 0.0), ("panda_finger_joint2", 0.0)];
 
 impl GeneratedRobot {
     /// The locks as owned pairs.
@@ -60,13 +68,26 @@ impl GeneratedRobot {
         let options = resgen_runtime::parse::LoadOptions { locks: locks.clone(), params: vec![] };
         let robot = resgen_runtime::parse::load(robot_path(self.file), &options)
             .unwrap_or_else(|e| panic!("{}: {e}", self.file));
+        let mut source_label = resgen_codegen::source_label(&format!("robots/{}", self.file), &locks);
+        if let Some(sidecar) = self.elastic {
+            source_label.push_str(&format!(" --elastic robots/{sidecar}"));
+        }
         let crate_options = resgen_codegen::CrateOptions {
-            source_label: resgen_codegen::source_label(&format!("robots/{}", self.file), &locks),
+            source_label,
             runtime_path: "../../runtime".into(),
             package: Some(format!("resgen-{}", self.dir.replace('_', "-"))),
             standalone: false,
         };
-        resgen_codegen::generate(&robot, &crate_options).unwrap_or_else(|e| panic!("{}: {e}", self.file))
+        match self.elastic {
+            None => resgen_codegen::generate(&robot, &crate_options),
+            Some(sidecar) => {
+                let elastic = resgen_runtime::parse::elastic::load(robot_path(sidecar), robot)
+                    .unwrap_or_else(|e| panic!("{sidecar}: {e}"));
+                let model = resgen_runtime::model::elastic::ElasticModel::Complete;
+                resgen_codegen::generate_elastic(&elastic, model, &crate_options)
+            }
+        }
+        .unwrap_or_else(|e| panic!("{}: {e}", self.file))
     }
 }
 

@@ -38,11 +38,13 @@ pub struct InfoArgs {
 pub fn run(args: &InfoArgs) -> Result<(), Error> {
     let robot = args.robot.load_quiet()?;
     let mut text = render(&robot);
-    if let Some(e) = args.elastic.load(&robot, &args.robot.robot)? {
-        elastic(&mut text, &e, args.elastic.model());
+    let elastic_robot = args.elastic.load(&robot, &args.robot.robot)?;
+    if let Some(e) = &elastic_robot {
+        elastic(&mut text, e, args.elastic.model());
     }
     if args.ops {
-        text.push_str(&crate::ops::section(&robot)?);
+        let model = args.elastic.model();
+        text.push_str(&crate::ops::section(&robot, elastic_robot.as_ref().map(|e| (e, model)))?);
     }
     print_stdout(&text)
 }

@@ -94,7 +94,10 @@ pub fn detect_elastic<E: ElasticDynamics + ?Sized, D: Dynamics + ?Sized>(
             other => DetectError::Elastic { message: other.to_string() },
         }
     };
-    let cfg = ElasticMomentumConfig::from_robot(robot, options.gain, dt, source, 0.0);
+    let mut cfg = ElasticMomentumConfig::from_robot(robot, options.gain, dt, source, 0.0);
+    if options.friction == Some(false) {
+        cfg.motor_friction.iter_mut().for_each(|f| *f = Friction::NONE);
+    }
     let mut low = if options.classify {
         let mut c = cfg.clone();
         c.gains.iter_mut().for_each(|k| *k /= 10.0);
@@ -103,6 +106,9 @@ pub fn detect_elastic<E: ElasticDynamics + ?Sized, D: Dynamics + ?Sized>(
         None
     };
     let friction: Vec<Friction> = cfg.motor_friction.clone();
+    // Only the motor-side (total-momentum) residual subtracts a friction model: f_m(θ̇).
+    let friction_subtracted =
+        source == TorqueSource::Total && friction.iter().any(|f| f.viscous != 0.0 || f.coulomb != 0.0);
     let mut momentum = ElasticMomentumObserver::new(cfg).map_err(setup("elastic momentum observer"))?;
     let mut energy = match options.energy {
         Some((k, _)) => {
@@ -154,5 +160,12 @@ pub fn detect_elastic<E: ElasticDynamics + ?Sized, D: Dynamics + ?Sized>(
         classify::classify(&mut found, &trace, r_low, options.gain);
     }
     localize::localize(robot.robot(), links, log, &trace, &mut found);
-    Ok(Detection { events: found, trace, thresholds, energy_threshold, friction: false, torque_hold: true })
+    Ok(Detection {
+        events: found,
+        trace,
+        thresholds,
+        energy_threshold,
+        friction: friction_subtracted,
+        torque_hold: true,
+    })
 }

@@ -229,6 +229,146 @@ pub(super) fn functions(ctx: &mut Ctx, e: &ElasticDerivation) -> Result<(), Code
     Ok(())
 }
 
+/// The per-robot elastic momentum residual: the fixed-size counterpart of the runtime's
+/// `resgen_runtime::observers::elastic::momentum::ElasticMomentumObserver`, with the same equations and
+/// discretization, on the generated `elastic_residual_terms` and `joint_torque`.
+pub(super) fn observer_tokens() -> TokenStream {
+    quote! {
+        /// The measurements an [`ElasticResidualObserver`] uses (seed 000, "Robots with elastic
+        /// joints": the three momentum residuals of the elastic-joint model).
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum ElasticTorqueSource {
+            /// Measured joint torques `τ_J` (joint torque sensors): `ṗ_q = τ_J − β_q + τ_C`.
+            JointTorque,
+            /// `τ_J = K (θ − q) + D (θ̇ − q̇)` from the motor and link positions.
+            Stiffness,
+            /// The motor torque `τ` and the total momentum `p_q + p_θ`:
+            /// `ṗ_q + ṗ_θ = τ − f_m(θ̇) − β_q + τ_C`.
+            Total,
+        }
+
+        /// Momentum residual of this elastic-joint robot, `ṙ = K_r (τ_C − r)` (seed 000, "Robots with
+        /// elastic joints"; the complete model's momenta `p_q = M q̇ + N θ̇`, `p_θ = Nᵀ q̇ + M_m θ̇`),
+        /// on the fused kernel [`elastic_residual_terms`]: `r = K_r (p − p₀ − ∫(u − β_q + r))` with
+        /// `u` the source's torque, discretized exactly (`r_k = α r_{k−1} + (1 − α) τ̄_C`,
+        /// `α = e^{−K_r T}`), the motor torque held between samples and the joint torque and motor
+        /// friction averaged over the interval, as the runtime's `ElasticMomentumObserver`.
+        /// Fixed-size, allocation-free, panic-free.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct ElasticResidualObserver {
+            alpha: [f64; DOF],
+            dt: f64,
+            source: ElasticTorqueSource,
+            started: bool,
+            p_prev: [f64; DOF],
+            hold_prev: [f64; DOF],
+            trap_prev: [f64; DOF],
+            beta_prev: [f64; DOF],
+            r: [f64; DOF],
+        }
+
+        impl ElasticResidualObserver {
+            /// Observer with gains `gains` (1/s) and sample time `dt` (s) on `source`. `None` when a
+            /// gain or `dt` is not a positive finite number.
+            pub fn new(gains: [f64; DOF], dt: f64, source: ElasticTorqueSource) -> Option<Self> {
+                let ok = |x: f64| x.is_finite() && x > 0.0;
+                if !ok(dt) || !gains.iter().all(|&k| ok(k)) {
+                    return None;
+                }
+                let mut alpha = [0.0; DOF];
+                for i in 0..DOF {
+                    alpha[i] = ComplexField::exp(-gains[i] * dt);
+                }
+                Some(ElasticResidualObserver {
+                    alpha,
+                    dt,
+                    source,
+                    started: false,
+                    p_prev: [0.0; DOF],
+                    hold_prev: [0.0; DOF],
+                    trap_prev: [0.0; DOF],
+                    beta_prev: [0.0; DOF],
+                    r: [0.0; DOF],
+                })
+            }
+
+            /// Restarts the observer: the next step is `t = 0` (`r = 0`).
+            pub fn reset(&mut self) {
+                self.started = false;
+                self.r = [0.0; DOF];
+            }
+
+            /// The residual of the last step (an estimate of `τ_C`).
+            pub fn residual(&self) -> &[f64; DOF] {
+                &self.r
+            }
+
+            /// One sample: link positions and velocities `q`, `q̇`, motor positions and velocities
+            /// through the gear `θ`, `θ̇`, motor torques `τ` (used by `Total`) and measured joint
+            /// torques `τ_J` (used by `JointTorque`); an input the source does not use is ignored.
+            /// Returns `false`, leaving the state unchanged, when an input it uses is not finite or a
+            /// model value or the updated residual overflows.
+            pub fn step(
+                &mut self,
+                q: &[f64; DOF],
+                qd: &[f64; DOF],
+                theta: &[f64; DOF],
+                thetad: &[f64; DOF],
+                tau_m: &[f64; DOF],
+                tau_j: &[f64; DOF],
+            ) -> bool {
+                let finite = |x: &[f64; DOF]| x.iter().all(|v| v.is_finite());
+                let used = match self.source {
+                    ElasticTorqueSource::JointTorque => finite(tau_j),
+                    ElasticTorqueSource::Stiffness => finite(theta),
+                    ElasticTorqueSource::Total => finite(tau_m),
+                };
+                if !(used && finite(q) && finite(qd) && finite(thetad)) {
+                    return false;
+                }
+                let k = elastic_residual_terms(q, qd, thetad);
+                let spring = match self.source {
+                    ElasticTorqueSource::Stiffness => joint_torque(q, qd, theta, thetad),
+                    _ => SVector::<f64, DOF>::zeros(),
+                };
+                let (mut p, mut hold, mut trap) = ([0.0; DOF], [0.0; DOF], [0.0; DOF]);
+                for i in 0..DOF {
+                    (p[i], hold[i], trap[i]) = match self.source {
+                        ElasticTorqueSource::JointTorque => (k.p[i], 0.0, tau_j[i]),
+                        ElasticTorqueSource::Stiffness => (k.p[i], 0.0, spring[i]),
+                        ElasticTorqueSource::Total => {
+                            let s = if thetad[i] > 0.0 { 1.0 } else if thetad[i] < 0.0 { -1.0 } else { 0.0 };
+                            let friction = MOTOR_VISCOUS_FRICTION[i] * thetad[i] + MOTOR_COULOMB_FRICTION[i] * s;
+                            (k.p[i] + k.p[DOF + i], tau_m[i], -friction)
+                        }
+                    };
+                }
+                let mut r = [0.0; DOF];
+                if self.started {
+                    for i in 0..DOF {
+                        let input = self.hold_prev[i] + 0.5 * (self.trap_prev[i] + trap[i]);
+                        let mean = (p[i] - self.p_prev[i]) / self.dt - input + 0.5 * (k.beta[i] + self.beta_prev[i]);
+                        r[i] = self.alpha[i] * self.r[i] + (1.0 - self.alpha[i]) * mean;
+                    }
+                }
+                let model = p.iter().chain(k.beta.iter()).chain(trap.iter());
+                if !(model.chain(r.iter()).all(|v| v.is_finite())) {
+                    return false;
+                }
+                self.started = true;
+                self.r = r;
+                self.p_prev = p;
+                self.hold_prev = hold;
+                self.trap_prev = trap;
+                for i in 0..DOF {
+                    self.beta_prev[i] = k.beta[i];
+                }
+                true
+            }
+        }
+    }
+}
+
 /// The `ElasticDynamics` implementation of `Model` (with the runtime, as `Dynamics`).
 pub(super) fn runtime_tokens(mode: &Mode, model: ElasticModel) -> TokenStream {
     let cfg = runtime_cfg(mode);

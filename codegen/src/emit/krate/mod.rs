@@ -119,6 +119,7 @@ pub fn lib_rs_with(
     ctx.w.items(runtime_impl::tokens(&mode))?;
     if let Some((_, ed)) = elastic {
         elastic::functions(&mut ctx, ed)?;
+        ctx.w.items(elastic::observer_tokens())?;
         ctx.w.items(elastic::runtime_tokens(&mode, ed.model))?;
     }
     Ok(CrateSource { lib_rs: ctx.w.finish(), ops: ctx.ops })
