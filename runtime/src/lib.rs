@@ -13,6 +13,7 @@
 //! | [`dynamics`] | the [`Dynamics`] interface, its errors and argument checks, and [`RuntimeDynamics`] on the algorithms | core |
 //! | [`observers`] | collision and fault observers generic over [`Dynamics`] (momentum and energy residuals, thresholds, isolation, velocity observer, contact estimation, particle filter) | core |
 //! | [`sim`] | the simulator the observers are tested on: forward dynamics under a controller, contacts, faults, sensor noise | core |
+//! | [`ident`] | dynamic identification: friction from constant-velocity runs, weighted least squares of the base parameters | core |
 //! | [`rng`] | the seeded generator behind everything random | core |
 //! | [`sample_models`] | random robots and states for tests and benchmarks | core |
 //! | `io` | joint logs (CSV), scenario files (TOML, JSON) and calibrated velocity thresholds (JSON) | `io` |
@@ -28,7 +29,7 @@
 //!
 //! | feature | enables | dependencies |
 //! |---|---|---|
-//! | (none) | `spatial`, `model`, `error`, `parse::load`, `algorithms`, `dynamics`, `observers`, `sim`, `rng`, `sample_models` | nalgebra, thiserror |
+//! | (none) | `spatial`, `model`, `error`, `parse::load`, `algorithms`, `dynamics`, `observers`, `ident`, `sim`, `rng`, `sample_models` | nalgebra, thiserror |
 //! | `urdf` | `parse::urdf` | urdf-rs, roxmltree |
 //! | `dh` | `parse::dh` | toml, serde |
 //! | `par` | `parse::par` | none |
@@ -77,6 +78,7 @@ pub mod dynamics;
 pub mod error;
 #[cfg(feature = "io")]
 pub mod eval;
+pub mod ident;
 pub mod input;
 #[cfg(feature = "io")]
 pub mod io;
