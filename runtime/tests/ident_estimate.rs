@@ -645,3 +645,75 @@ fn two_step_pipeline_with_identified_friction() {
         assert!((two.estimate.noise_std[j] / sigma[j] - 1.0).abs() < 0.15, "{:?}", two.estimate.noise_std);
     }
 }
+
+/// Seed 002's single-joint runs on a real chain (the PUMA 560): each joint in turn runs the
+/// plateaus with the others held, the torques come from the runtime's inverse dynamics (ramps
+/// included) plus friction and noise, and only the model's gravity `g(q)` is removed. On a
+/// serial chain a joint moving alone feels no velocity torque of its own (`M_jj` does not depend
+/// on `q_j`), so at constant speed `τ_j − g_j(q)` is friction alone.
+#[test]
+fn friction_of_every_puma_joint_from_single_joint_runs() {
+    use resgen_runtime::parse::{LoadOptions, load};
+    use resgen_runtime::{Dynamics, RuntimeDynamics};
+
+    let robot = load(concat!(env!("CARGO_MANIFEST_DIR"), "/../robots/puma560.toml"), &LoadOptions::default()).unwrap();
+    let n = robot.dof();
+    let mut dynamics = RuntimeDynamics::new(robot);
+    let dt = 2e-3;
+    let speeds = [0.2, -0.2, 0.4, -0.4, 0.6, -0.6, 0.8, -0.8, 1.0, -1.0];
+    let home = [0.3, 1.2, -0.4, 0.5, 0.7, -0.2];
+    let fv: Vec<f64> = (0..n).map(|j| 2.0 / (1.0 + j as f64)).collect();
+    let fs: Vec<f64> = (0..n).map(|j| 4.0 / (1.0 + j as f64)).collect();
+    let (mut q, mut qd, mut qdd) = (Vec::new(), Vec::new(), Vec::new());
+    for j in 0..n {
+        let (_, qj, qdj) = profile(&speeds, 1.0, 2.0, dt, home[j]);
+        // q̈ of the piecewise-linear velocity (its slope between samples).
+        for k in 0..qj.len() {
+            let mut state = home;
+            state[j] = qj[k];
+            let mut v = [0.0; 6];
+            v[j] = qdj[k];
+            let mut a = [0.0; 6];
+            a[j] = if k + 1 < qj.len() { (qdj[k + 1] - qdj[k]) / dt } else { 0.0 };
+            q.push(state);
+            qd.push(v);
+            qdd.push(a);
+        }
+    }
+    let samples = q.len();
+    let time: Vec<f64> = (0..samples).map(|k| k as f64 * dt).collect();
+    let mut rng = SplitMix64::new(560);
+    let (mut tau, mut gravity) = (DMatrix::zeros(samples, n), DMatrix::zeros(samples, n));
+    let (mut t, mut g) = (DVector::zeros(n), DVector::zeros(n));
+    for k in 0..samples {
+        dynamics.inverse_dynamics(&q[k], &qd[k], &qdd[k], &mut t).unwrap();
+        dynamics.gravity(&q[k], &mut g).unwrap();
+        for j in 0..n {
+            let v = qd[k][j];
+            let friction = fv[j] * v
+                + if v > 0.0 {
+                    fs[j]
+                } else if v < 0.0 {
+                    -fs[j]
+                } else {
+                    0.0
+                };
+            tau[(k, j)] = t[j] + friction + 0.02 * rng.normal();
+            gravity[(k, j)] = g[j];
+        }
+    }
+    let qd = DMatrix::from_fn(samples, n, |k, j| qd[k][j]);
+    let log =
+        FrictionLog { time: &time, motion: JointMotion::Velocities(&qd), tau: &tau, rigid_body_torque: Some(&gravity) };
+    let friction = identify_friction(&log, &FrictionOptions::default()).unwrap();
+    for (j, f) in friction.iter().enumerate() {
+        let p = f.parameters;
+        println!(
+            "PUMA joint {j}: FV {:.4} ± {:.4} (true {:.4}), FS {:.4} ± {:.4} (true {:.4})",
+            p.viscous, p.viscous_std, fv[j], p.coulomb, p.coulomb_std, fs[j]
+        );
+        assert_eq!(f.intervals.len(), speeds.len(), "joint {j}");
+        assert!((p.viscous - fv[j]).abs() < 0.01 * fv[j] && (p.viscous - fv[j]).abs() < 5.0 * p.viscous_std);
+        assert!((p.coulomb - fs[j]).abs() < 0.01 * fs[j] && (p.coulomb - fs[j]).abs() < 5.0 * p.coulomb_std);
+    }
+}

@@ -111,7 +111,8 @@ pub struct FrictionOptions {
     /// Time removed at both ends of every interval (s); default 0.05: the settling after a ramp.
     pub trim: Real,
     /// Width of the centred window of the local-slope derivatives (s); default 0.1. Its half-width
-    /// in samples is `round(window / (2 Δt))` (at least 1), `Δt` the median sample time.
+    /// in samples is `round(window / (2 Δt))` (at least 1), `Δt` the median sample time; each
+    /// derivative costs that many operations per sample.
     pub derivative_window: Real,
     /// Least number of intervals per joint (both directions together); default 3, at least 3 (two
     /// parameters and a residual for their standard deviations).
