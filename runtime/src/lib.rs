@@ -11,6 +11,7 @@
 //! | [`parse`] | [`parse::load`]: a robot file by extension (URDF, DH/MDH TOML, openSYMORO `.par`) | core; one feature per format |
 //! | [`algorithms`] | forward kinematics, Jacobians, RNEA, CRBA, the Christoffel-form Coriolis matrix, gravity and energies, on preallocated [`Data`] | core |
 //! | [`dynamics`] | the [`Dynamics`] interface, its errors and argument checks, and [`RuntimeDynamics`] on the algorithms | core |
+//! | [`ident`] | dynamic identification: the standard parameters `π`, the regressors `τ = Y π` (and of `p`, `β`), base parameters | core |
 //! | [`observers`] | collision and fault observers generic over [`Dynamics`] (momentum and energy residuals, thresholds, isolation, velocity observer, contact estimation, particle filter) | core |
 //! | [`sim`] | the simulator the observers are tested on: forward dynamics under a controller, contacts, faults, sensor noise | core |
 //! | [`rng`] | the seeded generator behind everything random | core |
@@ -28,7 +29,7 @@
 //!
 //! | feature | enables | dependencies |
 //! |---|---|---|
-//! | (none) | `spatial`, `model`, `error`, `parse::load`, `algorithms`, `dynamics`, `observers`, `sim`, `rng`, `sample_models` | nalgebra, thiserror |
+//! | (none) | `spatial`, `model`, `error`, `parse::load`, `algorithms`, `dynamics`, `ident`, `observers`, `sim`, `rng`, `sample_models` | nalgebra, thiserror |
 //! | `urdf` | `parse::urdf` | urdf-rs, roxmltree |
 //! | `dh` | `parse::dh` | toml, serde |
 //! | `par` | `parse::par` | none |
@@ -77,6 +78,7 @@ pub mod dynamics;
 pub mod error;
 #[cfg(feature = "io")]
 pub mod eval;
+pub mod ident;
 pub mod input;
 #[cfg(feature = "io")]
 pub mod io;

@@ -310,6 +310,92 @@ impl Robot {
         d.lock(name, value)?;
         d.build()
     }
+    /// A copy with every moving body's lumped inertia and every moving joint's drive replaced,
+    /// everything else (kinematics, limits, frames, collision geometry, warnings) kept.
+    ///
+    /// `inertias[i]` is body `i`'s inertia in its body frame (as [`Body::inertia`]) and `drives[i]`
+    /// joint `i`'s drive (as [`Joint::drive`]). Unlike [`RobotBuilder::build`], the values are not
+    /// checked for physical consistency: identified parameters may have a negative mass, an inertia
+    /// that is not positive semi-definite or a negative friction coefficient, and the recursive
+    /// algorithms, linear in the inertias, accept them (`crate::ident::params::physical_consistency`
+    /// tells the violations). The copy's [`description`](Self::description) carries the new values
+    /// (each body's moving link holds the body's inertia, the links merged into it none), so
+    /// [`lock`](Self::lock) keeps them, and fails with the builder's error when they are not
+    /// physically consistent.
+    ///
+    /// # Errors
+    /// When a slice does not have one entry per moving joint, or a value is not finite.
+    pub fn with_dynamic_parameters(&self, inertias: &[Inertia], drives: &[Drive]) -> Result<Robot, crate::ModelError> {
+        let n = self.dof();
+        let element = "dynamic parameters";
+        for (what, len) in [("inertias", inertias.len()), ("drives", drives.len())] {
+            if len != n {
+                return Err(crate::ModelError::invalid(
+                    &self.source,
+                    element,
+                    format!("{len} {what} for {n} moving joints"),
+                    "give one per moving joint, in q order",
+                ));
+            }
+        }
+        for i in 0..n {
+            let d = &drives[i];
+            let finite = [d.viscous_friction, d.coulomb_friction, d.rotor_inertia, d.gear_ratio];
+            if !inertias[i].is_finite() || !finite.iter().all(|v| v.is_finite()) {
+                return Err(crate::ModelError::invalid(
+                    &self.source,
+                    format!("{element} of joint \"{}\"", self.joints[i].name),
+                    "a value is not finite (NaN or infinity)",
+                    "give finite inertial and drive parameters",
+                ));
+            }
+        }
+        let mut robot = self.clone();
+        for i in 0..n {
+            robot.bodies[i].inertia = inertias[i];
+            robot.joints[i].drive = drives[i];
+        }
+        robot.description = self.description_with(inertias, drives);
+        Ok(robot)
+    }
+
+    /// The description with body `i`'s inertia on the child link of moving joint `i` (whose frame
+    /// is the body frame), no inertia on the links merged into a body, and joint `i`'s drive.
+    fn description_with(&self, inertias: &[Inertia], drives: &[Drive]) -> RobotBuilder {
+        let mut d = self.description.clone();
+        let body_of_joint = |name: &str| self.joints.iter().position(|j| j.name == name);
+        let parent_joint = |link: &str| d.joints.iter().position(|j| j.child == link);
+        let mut inertia_of_link = Vec::with_capacity(d.links.len());
+        for link in &d.links {
+            // Walk up through fixed joints to the moving joint that carries the link (or the root).
+            let (mut name, mut own) = (link.name.as_str(), true);
+            let mut value = Some(link.inertia);
+            for _ in 0..=d.joints.len() {
+                let Some(k) = parent_joint(name) else { break };
+                let js = &d.joints[k];
+                if let JointSpecKind::Moving(_) = js.kind {
+                    if let Some(b) = body_of_joint(&js.name) {
+                        value = Some(if own { inertias[b] } else { Inertia::zero() });
+                    }
+                    break;
+                }
+                (name, own) = (js.parent.as_str(), false);
+            }
+            inertia_of_link.push(value);
+        }
+        for (link, value) in d.links.iter_mut().zip(inertia_of_link) {
+            if let Some(v) = value {
+                link.inertia = v;
+            }
+        }
+        for js in &mut d.joints {
+            if let Some(b) = body_of_joint(&js.name) {
+                js.drive = drives[b];
+            }
+        }
+        d
+    }
+
     /// Total mass of the moving bodies (kg).
     pub fn moving_mass(&self) -> Real {
         self.bodies.iter().map(|b| b.inertia.mass).sum()
