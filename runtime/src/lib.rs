@@ -11,9 +11,9 @@
 //! | [`parse`] | [`parse::load`]: a robot file by extension (URDF, DH/MDH TOML, openSYMORO `.par`) | core; one feature per format |
 //! | [`algorithms`] | forward kinematics, Jacobians, RNEA, CRBA, the Christoffel-form Coriolis matrix, gravity and energies, on preallocated [`Data`] | core |
 //! | [`dynamics`] | the [`Dynamics`] interface, its errors and argument checks, and [`RuntimeDynamics`] on the algorithms | core |
+//! | [`ident`] | dynamic identification: the standard parameters `π`, the regressors `τ = Y π` (and of `p`, `β`), base parameters, friction from constant-velocity runs, weighted least squares | core |
 //! | [`observers`] | collision and fault observers generic over [`Dynamics`] (momentum and energy residuals, thresholds, isolation, velocity observer, contact estimation, particle filter) | core |
 //! | [`sim`] | the simulator the observers are tested on: forward dynamics under a controller, contacts, faults, sensor noise | core |
-//! | [`ident`] | dynamic identification: friction from constant-velocity runs, weighted least squares of the base parameters | core |
 //! | [`rng`] | the seeded generator behind everything random | core |
 //! | [`sample_models`] | random robots and states for tests and benchmarks | core |
 //! | `io` | joint logs (CSV), scenario files (TOML, JSON) and calibrated velocity thresholds (JSON) | `io` |
