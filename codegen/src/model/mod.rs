@@ -20,6 +20,8 @@
 //!    `S = ½ (Ṁ + ∂p/∂q − (∂p/∂q)ᵀ)` with `p = M q̇`.
 //!
 //! The symbolic vectors, rotations and spatial operations the steps are written in are in [`sym`].
+//! [`regressor`] derives, on a graph of its own, the identification regressors `Y`, `Y_p`, `Y_β`
+//! (the same Lagrangian, linear in the standard parameters); [`elastic`] the elastic-joint model.
 
 mod christoffel;
 pub mod elastic;
@@ -27,6 +29,7 @@ mod energy;
 mod kinematics;
 mod lagrange;
 mod mass;
+pub mod regressor;
 pub mod sym;
 
 use resgen_runtime::Robot;
