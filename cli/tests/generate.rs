@@ -1,5 +1,6 @@
 //! End-to-end tests of `resgen generate` and `resgen info --ops`: the command reproduces a checked-in
-//! crate byte for byte, points a standalone crate at the runtime, and fails clearly on bad options.
+//! crate byte for byte, points a standalone crate at the runtime, adds the identification regressors
+//! with `--regressor`, and fails clearly on bad options.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -99,6 +100,50 @@ fn generate_options_and_errors() {
     let out = resgen(&["generate", robot]);
     assert_eq!(out.status.code(), Some(2), "--out is required");
     assert!(String::from_utf8_lossy(&out.stderr).contains("--out"));
+}
+
+#[test]
+fn generate_regressor_adds_the_identification_functions() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let (plain, with) = (tmp.path().join("plain"), tmp.path().join("with"));
+    let robot = "robots/double_pendulum.urdf";
+    ok(&resgen(&["generate".as_ref(), robot.as_ref(), "--out".as_ref(), plain.as_os_str()]));
+    let args = ["generate".as_ref(), robot.as_ref(), "--out".as_ref(), with.as_os_str(), "--regressor".as_ref()];
+    let stderr = ok(&resgen(&args));
+    for f in ["regressor", "momentum_regressor", "beta_regressor"] {
+        assert!(stderr.lines().any(|l| l.split_whitespace().next() == Some(f)), "op table lacks {f}: {stderr}");
+    }
+    let read = |d: &Path| std::fs::read_to_string(d.join("src").join("lib.rs")).expect("lib.rs");
+    let (a, b) = (read(&plain), read(&with));
+    assert!(
+        b.lines().next().is_some_and(|l| l.ends_with("from robots/double_pendulum.urdf --regressor; do not edit."))
+    );
+    // Two bodies, two joints: 10 · 2 + 3 · 2 standard parameters; no base columns, no base regressor.
+    for item in [
+        "pub const PARAMS: usize = 26;",
+        "pub const PARAM_NAMES: [&str; PARAMS] = [",
+        "pub const STANDARD_PARAMETERS: [f64; PARAMS] = [",
+        "pub fn regressor(",
+        "pub fn regressor_with_signs(",
+        "pub fn coulomb_signs(qd: &[f64; DOF]) -> [f64; DOF]",
+        "pub fn momentum_regressor(q: &[f64; DOF], qd: &[f64; DOF]) -> SMatrix<f64, DOF, PARAMS>",
+        "pub fn beta_regressor(q: &[f64; DOF], qd: &[f64; DOF]) -> SMatrix<f64, DOF, PARAMS>",
+    ] {
+        assert!(b.contains(item) && !a.contains(item), "{item}");
+    }
+    assert!(!b.contains("base_regressor"));
+    // Everything of the default crate is still there, unchanged (but the lines naming the source).
+    let lines: std::collections::HashSet<&str> = b.lines().collect();
+    let missing: Vec<&str> = a.lines().filter(|l| !l.contains(robot) && !lines.contains(l)).collect();
+    assert!(missing.is_empty(), "{missing:?}");
+
+    // Of the rigid model only.
+    let sidecar = workspace_root().join("robots").join("ur5.elastic.toml");
+    let e = tmp.path().join("e");
+    let args = ["generate".as_ref(), "robots/ur5.urdf".as_ref(), "--out".as_ref(), e.as_os_str()];
+    let out = resgen(&[&args[..], &["--regressor".as_ref(), "--elastic".as_ref(), sidecar.as_os_str()]].concat());
+    assert_eq!(out.status.code(), Some(2), "--regressor with --elastic");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--elastic"));
 }
 
 #[test]

@@ -59,4 +59,19 @@ pub enum CodegenError {
         /// The joint or parameter name given.
         name: String,
     },
+    /// The independent columns given for the base regressor
+    /// ([`RegressorOptions::base_columns`](crate::RegressorOptions::base_columns)) are not a set of
+    /// standard-parameter indices.
+    ///
+    /// Occurs in [`generate_regressor`](crate::generate_regressor) when the list is empty, not
+    /// strictly increasing, or holds an index at or beyond the robot's number of standard
+    /// parameters. Pass the independent column indices of the base-parameter computation for this
+    /// robot (the same robot, with the same locked joints).
+    #[error("robot \"{robot}\": invalid base-parameter columns: {message}")]
+    BaseColumns {
+        /// Name of the robot.
+        robot: String,
+        /// What is wrong with the list.
+        message: String,
+    },
 }

@@ -8,8 +8,9 @@ use resgen_runtime::Robot;
 use crate::CodegenError;
 use crate::emit::cargo_toml::cargo_toml;
 use crate::emit::ident::crate_name;
-use crate::emit::krate::{Mode, OpTable, lib_rs, lib_rs_with};
+use crate::emit::krate::{Mode, OpTable, lib_rs, lib_rs_full, lib_rs_with};
 use crate::model::elastic::derive_elastic;
+use crate::model::regressor::{derive_regressor, parameter_count};
 use crate::model::{Selection, derive};
 use resgen_runtime::model::elastic::{ElasticModel, ElasticRobot};
 
@@ -111,6 +112,79 @@ pub fn generate_elastic(
     let ed = derive_elastic(robot, model);
     let src = lib_rs_with(links, &d, Some((robot, &ed)), &options.source_label, Mode::Crate)?;
     Ok(assemble(links, src, options))
+}
+
+/// Options of [`generate_regressor`]: what the identification part of the crate holds.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct RegressorOptions {
+    /// The columns of the independent standard parameters (indices into the standard parameters
+    /// `π`, strictly increasing), as the numeric base-parameter computation finds them: with them,
+    /// the crate also gets the base regressors (`base_regressor`, `base_momentum_regressor`,
+    /// `base_beta_regressor`) and the constants `BASE_PARAMS`, `BASE_COLUMNS`, `BASE_PARAM_NAMES`.
+    pub base_columns: Option<Vec<usize>>,
+}
+
+/// As [`generate`], with the identification part ([`crate::model::regressor`]) after the rest: the
+/// constants `PARAMS`, `PARAM_NAMES`, `STANDARD_PARAMETERS` and the closed-form regressors
+/// `regressor` (`τ = Y π`, rigid dynamics plus `IA q̈ + FV q̇ + FS sign(q̇)`), `momentum_regressor`
+/// (`p = (M + diag IA) q̇ = Y_p π`) and `beta_regressor` (`β = g − Sᵀq̇ = Y_β π`), and with
+/// [`RegressorOptions::base_columns`] the base regressors.
+///
+/// ```
+/// use resgen_codegen::{CrateOptions, RegressorOptions, generate_regressor};
+/// use resgen_runtime::parse::{LoadOptions, load};
+///
+/// let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../robots/double_pendulum.urdf");
+/// let robot = load(file, &LoadOptions::default())?;
+/// let options = CrateOptions {
+///     source_label: "robots/double_pendulum.urdf".into(),
+///     runtime_path: "../../runtime".into(),
+///     package: None,
+///     standalone: false,
+/// };
+/// // Two bodies and two joints: 26 standard parameters, of which columns 5, 9, 15, 19 are kept.
+/// let regressor = RegressorOptions { base_columns: Some(vec![5, 9, 15, 19]) };
+/// let krate = generate_regressor(&robot, &regressor, &options)?;
+/// assert!(krate.lib_rs.contains("pub const PARAMS: usize = 26;"));
+/// assert!(krate.lib_rs.contains("pub const BASE_COLUMNS: [usize; BASE_PARAMS] = [5, 9, 15, 19];"));
+/// let functions: Vec<&str> = krate.ops.iter().map(|(name, _)| name.as_str()).collect();
+/// assert!(functions.ends_with(&["regressor", "momentum_regressor", "beta_regressor", "base_regressor",
+///     "base_momentum_regressor", "base_beta_regressor"]));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
+/// # Errors
+/// [`CodegenError::BaseColumns`] for base columns that are not strictly increasing indices of
+/// standard parameters; [`CodegenError::Emit`] if the emitted code does not parse (a bug).
+pub fn generate_regressor(
+    robot: &Robot,
+    regressor: &RegressorOptions,
+    options: &CrateOptions,
+) -> Result<GeneratedCrate, CodegenError> {
+    let base = regressor.base_columns.as_deref();
+    if let Some(cols) = base {
+        check_base_columns(robot, cols)?;
+    }
+    let d = derive(robot, Selection::default());
+    let rd = derive_regressor(robot);
+    let src = lib_rs_full(robot, &d, None, Some((&rd, base)), &options.source_label, Mode::Crate)?;
+    Ok(assemble(robot, src, options))
+}
+
+/// Checks that `cols` are strictly increasing indices of `robot`'s standard parameters.
+fn check_base_columns(robot: &Robot, cols: &[usize]) -> Result<(), CodegenError> {
+    let p = parameter_count(robot);
+    let fail = |message: String| Err(CodegenError::BaseColumns { robot: robot.name().to_string(), message });
+    if cols.is_empty() {
+        return fail("the list is empty".into());
+    }
+    if let Some(&c) = cols.iter().find(|&&c| c >= p) {
+        return fail(format!("column {c} is out of range (the robot has {p} standard parameters, 0..{p})"));
+    }
+    if let Some(w) = cols.windows(2).find(|w| w[0] >= w[1]) {
+        return fail(format!("the columns must be strictly increasing ({} then {})", w[0], w[1]));
+    }
+    Ok(())
 }
 
 /// The crate of `robot` from its emitted source.

@@ -179,5 +179,6 @@ pub use builder::{Builder, Generated};
 pub use emit::krate::OpTable;
 pub use error::CodegenError;
 pub use generated::{
-    CrateOptions, GeneratedCrate, WrittenFiles, generate, generate_elastic, source_label, write_if_changed,
+    CrateOptions, GeneratedCrate, RegressorOptions, WrittenFiles, generate, generate_elastic, generate_regressor,
+    source_label, write_if_changed,
 };

@@ -17,7 +17,7 @@ use std::time::Instant;
 
 use clap::Args;
 use resgen_codegen::estimate::{GENERATED_SIZE_LIMIT, GENERATED_SIZE_WARNING, estimate};
-use resgen_codegen::{CrateOptions, GeneratedCrate, WrittenFiles, source_label};
+use resgen_codegen::{CrateOptions, GeneratedCrate, RegressorOptions, WrittenFiles, source_label};
 use resgen_runtime::Robot;
 use resgen_runtime::spatial::Real;
 
@@ -50,6 +50,12 @@ pub struct GenerateArgs {
     /// fused `elastic_residual_terms`) and `Model` implements `ElasticDynamics`.
     #[command(flatten)]
     pub elastic: ElasticArgs,
+    /// Identification: the crate also gets the standard parameters (`PARAMS`, `PARAM_NAMES`,
+    /// `STANDARD_PARAMETERS`) and the closed-form regressors of τ, of the momentum p and of β
+    /// (`regressor`, `momentum_regressor`, `beta_regressor`), so that τ = Y π for any parameters π.
+    /// Of the rigid model (not with --elastic); it enlarges the crate.
+    #[arg(long, conflicts_with = "elastic")]
+    pub regressor: bool,
 }
 
 /// `resgen generate`: checks the output directory, loads the robot (warnings on stderr), writes
@@ -71,8 +77,12 @@ pub fn run(args: &GenerateArgs) -> Result<(), Error> {
     if elastic.is_some() && args.elastic.model() == ElasticModel::Spong {
         source.push_str(" --elastic-model spong");
     }
+    if args.regressor {
+        source.push_str(" --regressor");
+    }
     let elastic = elastic.as_ref().map(|e| (e, args.elastic.model()));
-    let text = summary(&robot, elastic, source, &args.out, args.name.as_deref(), args.max_size)?;
+    let regressor = args.regressor.then(RegressorOptions::default);
+    let text = summary(&robot, elastic, regressor.as_ref(), source, &args.out, args.name.as_deref(), args.max_size)?;
     eprint!("{text}");
     Ok(())
 }
@@ -244,16 +254,19 @@ pub fn check_size(robot: &Robot, max_mb: u64) -> Result<(), Error> {
     Ok(())
 }
 
-/// Generates `robot`'s crate into `dir` (created if needed) with the given options; `standalone`
-/// and `runtime_path` are filled in from `dir` when `None`. The size is checked first
-/// ([`check_size`], limit `max_mb` MB).
+/// Generates `robot`'s crate into `dir` (created if needed) with the given options (the elastic
+/// functions with `elastic`, the identification regressors with `regressor`; not both); `standalone`
+/// is filled in from `dir` when `None`. The size is checked first ([`check_size`], limit `max_mb`
+/// MB).
 ///
 /// # Errors
 /// When the crate is estimated beyond the limit, the directory cannot be created or written, or
 /// the workspace paths are unavailable.
+#[allow(clippy::too_many_arguments)]
 pub fn write_crate(
     robot: &Robot,
     elastic: Option<(&ElasticRobot, ElasticModel)>,
+    regressor: Option<&RegressorOptions>,
     dir: &Path,
     label: String,
     package: Option<String>,
@@ -274,9 +287,10 @@ pub fn write_crate(
     let package = Some(package.unwrap_or_else(|| default_package(&out)));
     let options = CrateOptions { source_label: label, runtime_path, package, standalone };
     let start = Instant::now();
-    let krate = match elastic {
-        Some((e, model)) => resgen_codegen::generate_elastic(e, model, &options)?,
-        None => resgen_codegen::generate(robot, &options)?,
+    let krate = match (elastic, regressor) {
+        (Some((e, model)), _) => resgen_codegen::generate_elastic(e, model, &options)?,
+        (None, Some(r)) => resgen_codegen::generate_regressor(robot, r, &options)?,
+        (None, None) => resgen_codegen::generate(robot, &options)?,
     };
     let seconds = start.elapsed().as_secs_f64();
     let files = WrittenFiles {
@@ -294,6 +308,7 @@ pub fn write_crate(
 pub fn summary(
     robot: &Robot,
     elastic: Option<(&ElasticRobot, ElasticModel)>,
+    regressor: Option<&RegressorOptions>,
     source: String,
     out: &Path,
     name: Option<&str>,
@@ -302,7 +317,7 @@ pub fn summary(
     if let Some(n) = name {
         check_package(n)?;
     }
-    let w = write_crate(robot, elastic, out, source, name.map(String::from), None, max_mb)?;
+    let w = write_crate(robot, elastic, regressor, out, source, name.map(String::from), None, max_mb)?;
     let state = |changed: bool| if changed { "written" } else { "unchanged" };
     let mut text = format!(
         "generated {} ({} DoF, package {}) in {}: Cargo.toml {}, src/lib.rs {}; {:.2} s\n",

@@ -7,6 +7,8 @@
 //! * `kinematics.rs` — poses and Jacobians of the named frames and bodies;
 //! * [`observer`](crate::emit::observer) — the residual observer;
 //! * `runtime_impl.rs` — the `resgen_runtime::Dynamics` implementation;
+//! * `elastic.rs` — the elastic-joint constants and functions (opt-in);
+//! * `regressor.rs` — the identification constants and regressors (opt-in);
 //!
 //! and [`lib_rs`] wraps them as a crate root or as one `pub mod` ([`Mode`]), formatting the file
 //! item by item and each function's statements chunk by chunk (`writer.rs`). The crate's
@@ -17,6 +19,7 @@ mod dynamics;
 mod elastic;
 mod emitter;
 mod kinematics;
+mod regressor;
 mod runtime_impl;
 mod writer;
 
@@ -26,6 +29,7 @@ use resgen_runtime::Robot;
 use crate::CodegenError;
 use crate::model::Derivation;
 use crate::model::elastic::ElasticDerivation;
+use crate::model::regressor::RegressorDerivation;
 use crate::passes::count::OpCount;
 use emitter::{Ctx, ident};
 use resgen_runtime::model::elastic::ElasticRobot;
@@ -83,11 +87,34 @@ pub fn lib_rs_with(
     source: &str,
     mode: Mode,
 ) -> Result<CrateSource, CodegenError> {
+    lib_rs_full(robot, d, elastic, None, source, mode)
+}
+
+/// The identification part of a crate: the regressor derivation and, optionally, the independent
+/// columns of the base parameters (indices into the standard parameters, increasing).
+pub type Regressor<'a> = (&'a RegressorDerivation, Option<&'a [usize]>);
+
+/// As [`lib_rs_with`], with the identification constants and regressors (`regressor.rs`) of
+/// `regressor` after everything else.
+///
+/// # Errors
+/// As [`lib_rs`].
+pub fn lib_rs_full(
+    robot: &Robot,
+    d: &Derivation,
+    elastic: Option<Elastic>,
+    regressor: Option<Regressor>,
+    source: &str,
+    mode: Mode,
+) -> Result<CrateSource, CodegenError> {
     let mut w = FileWriter::new(header(source), robot.name());
     let doc = crate_doc(robot, source);
     let mut constants = constants::items(robot);
     if let Some((e, ed)) = elastic {
         constants.extend(elastic::constants(e, ed.model));
+    }
+    if let Some((_, base)) = regressor {
+        constants.extend(regressor::constants(robot, base));
     }
     let prelude = quote! {
         use nalgebra::{ArrayStorage, ComplexField, Matrix4, SMatrix, SVector};
@@ -120,6 +147,9 @@ pub fn lib_rs_with(
     if let Some((_, ed)) = elastic {
         elastic::functions(&mut ctx, ed)?;
         ctx.w.items(elastic::runtime_tokens(&mode, ed.model))?;
+    }
+    if let Some((rd, base)) = regressor {
+        regressor::functions(&mut ctx, rd, base)?;
     }
     Ok(CrateSource { lib_rs: ctx.w.finish(), ops: ctx.ops })
 }
