@@ -8,7 +8,7 @@ use nalgebra::DVector;
 use resgen_codegen::model::regressor::{
     RegressorDerivation, derive_regressor, parameter_count, parameter_names, standard_parameters,
 };
-use resgen_runtime::algorithms::{Data, crba, rnea};
+use resgen_runtime::algorithms::{Data, rnea};
 use resgen_runtime::model::JointKind;
 use resgen_runtime::parse::{LoadOptions, load};
 use resgen_runtime::rng::SplitMix64;
@@ -88,7 +88,8 @@ fn close(a: &[f64], b: &[f64], what: &str) {
 }
 
 /// `Y π`, `Y_p π`, `Y_β π` of the derivation `d` (of a robot with `params`'s geometry) against the
-/// runtime on `params`: `rnea + IA q̈ + FV q̇ + FS sign(q̇)`, `(M + diag IA) q̇`, `β`.
+/// runtime on `params`: `rnea + IA q̈ + FV q̇ + FS sign(q̇)`, and `RuntimeDynamics`'s `p = M q̇` (plus
+/// `IA q̇`) and `β`.
 fn check(d: &RegressorDerivation, params: &Robot, name: &str) {
     let n = d.n;
     let pi = standard_parameters(params);
@@ -111,14 +112,12 @@ fn check(d: &RegressorDerivation, params: &Robot, name: &str) {
                 + j.drive.coulomb_friction * sign(qd[i]);
         }
         close(&times(&ev(&d.regressor), &pi), tau.as_slice(), &format!("{name} Y π"));
-        let m = crba::mass_matrix(params, &mut data, &q).unwrap().clone();
-        let mut p = &m * DVector::from_column_slice(&qd);
+        let (mut p, mut beta) = (DVector::zeros(n), DVector::zeros(n));
+        dynamics.residual_terms(&q, &qd, &mut p, &mut beta).unwrap();
         for (i, j) in params.joints().iter().enumerate() {
             p[i] += j.drive.rotor_inertia * qd[i];
         }
         close(&times(&ev(&d.momentum_regressor), &pi), p.as_slice(), &format!("{name} Y_p π"));
-        let mut beta = DVector::zeros(n);
-        dynamics.beta(&q, &qd, &mut beta).unwrap();
         close(&times(&ev(&d.beta_regressor), &pi), beta.as_slice(), &format!("{name} Y_β π"));
         // The drive columns of Y_β and the friction columns of Y_p vanish.
         let bv = ev(&d.beta_regressor);

@@ -186,10 +186,16 @@ fn a_generated_crate_with_the_regressors_builds_and_agrees_with_the_runtime() {
     let probe = dir.path().join("probe");
     std::fs::create_dir_all(probe.join("src")).unwrap();
     std::fs::write(probe.join("src/main.rs"), main_rs).unwrap();
+    // The dependencies of the program `resgen eval --backend generated` builds, with the same features,
+    // so that both share their compiled artifacts in one target directory.
+    let runtime = workspace().join("runtime").display().to_string().replace('\\', "/");
+    let shared = format!(
+        "resgen-runtime = {{ path = \"{runtime}\", features = [\"io\"] }}\nnalgebra = \"0.35\"\nserde_json = \"1\"\n"
+    );
     std::fs::write(
         probe.join("Cargo.toml"),
-        "[package]\nname = \"resgen-regressor-probe\"\nversion = \"0.1.0\"\nedition = \"2024\"\npublish = false\n\n\
-         [dependencies]\nrobot = { package = \"resgen-regressor-probe-robot\", path = \"../robot\", default-features = false, features = [\"std\"] }\n\n[workspace]\n",
+        format!("[package]\nname = \"resgen-regressor-probe\"\nversion = \"0.1.0\"\nedition = \"2024\"\npublish = false\n\n\
+         [dependencies]\nrobot = {{ package = \"resgen-regressor-probe-robot\", path = \"../robot\" }}\n{shared}\n[workspace]\n"),
     )
     .unwrap();
     // The workspace's resolution (the same versions, already downloaded), and the target directory

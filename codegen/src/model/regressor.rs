@@ -108,8 +108,9 @@ pub struct RegressorDerivation {
 
 impl RegressorDerivation {
     /// The columns `columns` of the row-major `n × P` matrix `m`, as a row-major `n × columns.len()`
-    /// matrix (the base regressors: the columns of the independent standard parameters).
-    pub fn select(&self, m: &[ExprId], columns: &[usize]) -> Vec<ExprId> {
+    /// matrix (the base regressors: the columns of the independent standard parameters, checked to
+    /// be below `P` by the caller).
+    pub(crate) fn select(&self, m: &[ExprId], columns: &[usize]) -> Vec<ExprId> {
         (0..self.n).flat_map(|r| columns.iter().map(move |&c| m[r * self.params + c])).collect()
     }
 }
@@ -120,8 +121,9 @@ fn vars(g: &mut Graph, prefix: &str, n: usize) -> (Vec<VarId>, Vec<ExprId>) {
     (v, e)
 }
 
-/// The gradient `∂t/∂v = A v` of each energy function `t = ½ vᵀ A v` of a body (see the
-/// [module docs](self)), as `(∂t/∂ω, ∂t/∂v)`, in [`BODY_PARAMETERS`] order.
+/// The gradient `A x` of each kinetic energy function `t = ½ xᵀ A x` of a body with respect to its
+/// spatial velocity `x = (ω, v)` (see the [module docs](self)), as `(∂t/∂ω, ∂t/∂v)`, in
+/// [`BODY_PARAMETERS`] order.
 fn velocity_gradients(g: &mut Graph, v: &SMotion) -> [SMotion; 10] {
     let z = g.zero();
     let [wx, wy, wz] = v.ang;
