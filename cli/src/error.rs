@@ -13,6 +13,7 @@ use resgen_codegen::CodegenError;
 use resgen_runtime::ModelError;
 use resgen_runtime::detect::DetectError;
 use resgen_runtime::eval::EvalError;
+use resgen_runtime::ident::excitation::ExcitationError;
 use resgen_runtime::io::calibration::CalibrationFileError;
 use resgen_runtime::io::log::LogError;
 use resgen_runtime::io::scenario::ScenarioFileError;
@@ -89,6 +90,10 @@ pub enum Error {
     /// A scenario file cannot be read, or does not fit the robot.
     #[error(transparent)]
     Scenario(#[from] ScenarioFileError),
+    /// An excitation trajectory or the friction runs cannot be generated for the robot: limits
+    /// that leave no range (the message names the joint), an option out of range.
+    #[error(transparent)]
+    Excitation(#[from] ExcitationError),
     /// Detection (or the calibration data) cannot be computed on the log: another robot's log, too
     /// few samples, thresholds of the wrong length, or a value an observer refuses.
     #[error("{}: {source}", log.display())]

@@ -17,6 +17,9 @@
 //!   a logged run and prints JSON-lines events (see [`commands::detect`]).
 //! * `resgen calibrate ROBOT_FILE --log FREE.csv --out THRESHOLDS.json` calibrates velocity-based
 //!   thresholds for `resgen detect --calibration` (see [`commands::calibrate`]).
+//! * `resgen excite ROBOT_FILE --out TRAJ.csv` writes an optimized excitation trajectory for
+//!   identification, or with `--friction-runs` the constant-velocity runs of the friction step
+//!   (see [`commands::excite`]).
 //!
 //! The work is done by `resgen-runtime` and `resgen-codegen`; this binary only parses arguments,
 //! reads and checks the inputs, and formats the outputs. Each subcommand's module owns its
@@ -38,7 +41,7 @@ use std::process::ExitCode;
 use clap::error::ErrorKind;
 use clap::{CommandFactory, Parser, Subcommand};
 
-use crate::commands::{calibrate, compare, detect, eval, generate, info, simulate};
+use crate::commands::{calibrate, compare, detect, eval, excite, generate, info, simulate};
 use crate::error::Error;
 
 /// Turns robot descriptions into dynamics for model-based collision and fault detection.
@@ -67,6 +70,8 @@ enum Command {
     Detect(detect::DetectArgs),
     /// Calibrate velocity-based thresholds (Sotoudehnejad et al.) on a collision-free log.
     Calibrate(calibrate::CalibrateArgs),
+    /// Write an excitation trajectory for identification (or the friction runs) and its report.
+    Excite(excite::ExciteArgs),
 }
 
 impl Command {
@@ -80,6 +85,7 @@ impl Command {
             Command::Simulate(args) => ("simulate", &args.robot),
             Command::Detect(args) => ("detect", &args.robot),
             Command::Calibrate(args) => ("calibrate", &args.robot),
+            Command::Excite(args) => ("excite", &args.robot),
         }
     }
 }
@@ -108,6 +114,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Simulate(args) => simulate::run(&args),
         Command::Detect(args) => detect::run(&args),
         Command::Calibrate(args) => calibrate::run(&args),
+        Command::Excite(args) => excite::run(&args),
     }
 }
 

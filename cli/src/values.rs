@@ -28,6 +28,19 @@ pub fn non_negative(unit: &'static str) -> impl Fn(&str) -> Result<Real, String>
     }
 }
 
+/// A parser of whole numbers from `min` to `max` (`what` names them in the message): harmonics,
+/// evaluations, starting points, speeds.
+pub fn count(
+    min: usize,
+    max: usize,
+    what: &'static str,
+) -> impl Fn(&str) -> Result<usize, String> + Clone + Send + Sync + 'static {
+    move |s: &str| match s.trim().parse::<usize>() {
+        Ok(n) if (min..=max).contains(&n) => Ok(n),
+        _ => Err(format!("expected a whole number of {what} from {min} to {max}, got \"{s}\"")),
+    }
+}
+
 /// Parses `resgen calibrate --spread`: a whole number of bins from 0 to [`MAX_SPREAD`].
 pub fn spread(s: &str) -> Result<usize, String> {
     match s.trim().parse::<usize>() {
@@ -65,6 +78,9 @@ mod tests {
         assert!(n("-0.1").is_err() && n("NaN").is_err() && n("inf").is_err());
         assert_eq!(spread("100000"), Ok(100_000));
         assert!(spread("100001").is_err() && spread("-1").is_err() && spread("18446744073709551615").is_err());
+        let h = count(2, 50, "harmonics");
+        assert_eq!(h("2"), Ok(2));
+        assert!(h("1").is_err_and(|e| e.contains("harmonics from 2 to 50")) && h("51").is_err() && h("x").is_err());
         assert_eq!(samples("0"), Ok(0));
         assert!(samples("1000001").is_err());
     }

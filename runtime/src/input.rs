@@ -11,6 +11,7 @@
 //! | robot file (URDF, DH/MDH TOML, `.par`) | 64 MiB |
 //! | joint log (CSV) | 1 GiB |
 //! | samples file, reference file (JSON) | 256 MiB |
+//! | trajectory file (CSV) | 256 MiB |
 //! | scenario file (TOML, JSON) | 16 MiB |
 //! | thresholds file (JSON) | 64 MiB |
 //!
@@ -34,6 +35,8 @@ pub enum Kind {
     Reference,
     /// A simulation scenario (TOML, JSON).
     Scenario,
+    /// A reference trajectory (CSV `t,q1..qn,qd1..qdn,qdd1..qddn`).
+    Trajectory,
     /// Calibrated velocity thresholds (JSON).
     Thresholds,
 }
@@ -46,7 +49,7 @@ impl Kind {
         match self {
             Kind::Robot | Kind::Thresholds => 64 * MIB,
             Kind::Log => 1024 * MIB,
-            Kind::Samples | Kind::Reference => 256 * MIB,
+            Kind::Samples | Kind::Reference | Kind::Trajectory => 256 * MIB,
             Kind::Scenario => 16 * MIB,
         }
     }
@@ -59,6 +62,7 @@ impl Kind {
             Kind::Samples => "samples file",
             Kind::Reference => "reference file",
             Kind::Scenario => "scenario file",
+            Kind::Trajectory => "trajectory file",
             Kind::Thresholds => "thresholds file",
         }
     }
@@ -68,6 +72,7 @@ impl Kind {
         match self {
             Kind::Log => "split the log into shorter ones",
             Kind::Samples | Kind::Reference => "split the states over several files",
+            Kind::Trajectory => "sample the trajectory less densely or split it",
             Kind::Robot | Kind::Scenario | Kind::Thresholds => "check that the path names the right file",
         }
     }

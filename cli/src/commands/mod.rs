@@ -4,6 +4,7 @@ pub mod calibrate;
 pub mod compare;
 pub mod detect;
 pub mod eval;
+pub mod excite;
 pub mod generate;
 pub mod info;
 pub mod simulate;

@@ -36,6 +36,7 @@
 //! | [`regressor`] | the numeric regressors `Y`, `Y_p`, `Y_β` by the Newton–Euler recursion, on preallocated [`regressor::RegressorData`] |
 //! | [`base`] | base parameters: independent columns, regrouping `π_b = π_1 + K π_2`, expressions, the base regressor |
 //! | [`friction`] | step 1 of seed 002 (Mronga et al., IROS 2016, §II-D): viscous and Coulomb friction per joint from constant-velocity runs |
+//! | [`excitation`] | trajectories for identification: optimized finite Fourier series within the joint limits, at rest at `t = 0` (Swevers et al. 1997), and the constant-velocity runs of the friction step |
 //! | [`estimate`] | step 2 (seed 002, eqs. (14)–(19)): the base parameters by weighted least squares on the friction-corrected torques, or friction and base parameters together; standard deviations, condition number, fit |
 //!
 //! The estimators take plain matrices (the stacked regressor, the torques, the velocities),
@@ -43,6 +44,7 @@
 
 pub mod base;
 pub mod estimate;
+pub mod excitation;
 pub mod friction;
 pub mod params;
 pub mod regressor;

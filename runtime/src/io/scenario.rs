@@ -9,6 +9,7 @@
 //! [reference]
 //! setpoint = [0.0, 0.3, 0.0, -1.8, 0.0, 2.0, 0.0]
 //! # or: sinusoid = { offset = [..], amplitude = [..] or a number, omega = [..] or a number }
+//! # or: trajectory = "excite.csv"   # a trajectory file (`resgen excite`), see below
 //! [controller]
 //! kind = "computed_torque"  # or "pd_gravity"
 //! kp = 400.0                # a number or one per joint
@@ -34,6 +35,16 @@
 //! seed = 3
 //! ```
 //!
+//! **Trajectory references.** `trajectory = "FILE.csv"` names a trajectory file
+//! ([`crate::io::trajectory`]: CSV `t,q1..qn,qd1..qdn,qdd1..qddn`, e.g. written by `resgen excite`),
+//! its path relative to the scenario file's directory (or absolute). It is read with the checks of
+//! every input file (a regular file, at most [`Kind::Trajectory`](crate::input::Kind::Trajectory)'s
+//! size) and must have the robot's number of joints; the controller tracks its cubic Hermite
+//! interpolant ([`Trajectory`]: before its first sample and after its last one the end positions
+//! are held). Without `q0` and `qd0` the run starts on the trajectory: at its state at `t = 0`.
+//! An error in the trajectory file names the scenario file, the key and the trajectory file's
+//! line (`s.toml: reference.trajectory: excite.csv:12: column `q3`: …`).
+//!
 //! Every value is checked when the file is read, and an error names the file and the key
 //! (`[[contact]] 2: end` is the second `[[contact]]`): numbers must be finite; noise, gains and
 //! `rise` ≥ 0; `encoder_step` > 0 when given; `effectiveness` in `[0, 1]`; `model_error` bounds
@@ -51,7 +62,10 @@ use std::path::Path;
 use serde::Deserialize;
 
 use crate::Robot;
-use crate::sim::{Contact, Controller, Fault, FaultKind, InvalidValue, Problem, Reference, Scenario, Sensors};
+use crate::io::trajectory::TrajectoryFileError;
+use crate::sim::{
+    Contact, Controller, Fault, FaultKind, InvalidValue, Problem, Reference, Scenario, Sensors, Trajectory,
+};
 use crate::spatial::{Real, Vec3};
 
 /// A number or one value per joint.
@@ -99,6 +113,7 @@ fn default_substeps() -> usize {
 struct ReferenceFile {
     setpoint: Option<Vec<Real>>,
     sinusoid: Option<SinusoidFile>,
+    trajectory: Option<String>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -233,11 +248,34 @@ pub enum ScenarioFileError {
         /// The robot's number of joints.
         expected: usize,
     },
-    /// `[reference]` has both or neither of `setpoint` and `sinusoid`.
-    #[error("{file}: [reference] needs exactly one of setpoint or sinusoid")]
+    /// `[reference]` has several or none of `setpoint`, `sinusoid` and `trajectory`.
+    #[error("{file}: [reference] needs exactly one of setpoint, sinusoid or trajectory")]
     Reference {
         /// The file.
         file: String,
+    },
+    /// The trajectory file of `reference.trajectory` could not be read or does not fit the robot.
+    ///
+    /// `source` names the trajectory file and its line; correct the file, or the path (relative to
+    /// the scenario file's directory).
+    #[error("{file}: {key}: {source}")]
+    Trajectory {
+        /// The scenario file.
+        file: String,
+        /// The key, `reference.trajectory`.
+        key: &'static str,
+        /// What the trajectory reader reported.
+        #[source]
+        source: TrajectoryFileError,
+    },
+    /// A scenario with `reference.trajectory` was given as text without the directory its path is
+    /// relative to ([`parse`] reads no file); read it with [`read`] or [`parse_in`].
+    #[error("{file}: {key} names a file, which is read relative to the scenario file; read the scenario from its file")]
+    TrajectoryWithoutDirectory {
+        /// The scenario file.
+        file: String,
+        /// The key, `reference.trajectory`.
+        key: &'static str,
     },
     /// `controller.kind` is not a known controller.
     #[error("{file}: controller.kind = \"{kind}\" is unknown; use \"computed_torque\" or \"pd_gravity\"")]
@@ -355,14 +393,20 @@ impl Context<'_> {
         }
     }
 
-    fn reference(&self, r: &Option<ReferenceFile>, q0: &[Real]) -> Result<Reference, ScenarioFileError> {
-        Ok(match r {
-            None => Reference::Setpoint(q0.to_vec()),
-            Some(ReferenceFile { setpoint: Some(s), sinusoid: None }) => {
+    /// The reference; `trajectory` is the file of `reference.trajectory`, already read.
+    fn reference(
+        &self,
+        r: &Option<ReferenceFile>,
+        q0: &[Real],
+        trajectory: Option<Trajectory>,
+    ) -> Result<Reference, ScenarioFileError> {
+        Ok(match (r, trajectory) {
+            (None, _) => Reference::Setpoint(q0.to_vec()),
+            (Some(ReferenceFile { setpoint: Some(s), sinusoid: None, trajectory: None }), _) => {
                 self.len(s, "reference.setpoint")?;
                 Reference::Setpoint(s.clone())
             }
-            Some(ReferenceFile { setpoint: None, sinusoid: Some(s) }) => {
+            (Some(ReferenceFile { setpoint: None, sinusoid: Some(s), trajectory: None }), _) => {
                 let offset = s.offset.clone().unwrap_or_else(|| q0.to_vec());
                 self.len(&offset, "reference.sinusoid.offset")?;
                 Reference::Sinusoid {
@@ -371,7 +415,24 @@ impl Context<'_> {
                     omega: self.expand(&s.omega, "reference.sinusoid.omega")?,
                 }
             }
-            Some(_) => return Err(ScenarioFileError::Reference { file: self.file.into() }),
+            (Some(ReferenceFile { setpoint: None, sinusoid: None, trajectory: Some(_) }), Some(tr)) => {
+                Reference::Trajectory(tr)
+            }
+            (Some(_), _) => return Err(ScenarioFileError::Reference { file: self.file.into() }),
+        })
+    }
+
+    /// The trajectory file `path` of `reference.trajectory`, relative to `dir`.
+    fn trajectory(&self, path: &str, dir: Option<&Path>) -> Result<Trajectory, ScenarioFileError> {
+        const KEY: &str = "reference.trajectory";
+        let Some(dir) = dir else {
+            return Err(ScenarioFileError::TrajectoryWithoutDirectory { file: self.file.into(), key: KEY });
+        };
+        let full = dir.join(path);
+        crate::io::trajectory::read(&full, self.n()).map_err(|source| ScenarioFileError::Trajectory {
+            file: self.file.into(),
+            key: KEY,
+            source,
         })
     }
 
@@ -446,13 +507,32 @@ fn mid_range(robot: &Robot) -> Vec<Real> {
         .collect()
 }
 
-/// Parses a scenario (TOML, or JSON when `json`) for `robot`.
+/// Parses a scenario (TOML, or JSON when `json`) for `robot`, reading no file: a scenario whose
+/// reference is a trajectory file is refused ([`ScenarioFileError::TrajectoryWithoutDirectory`];
+/// use [`read`] or [`parse_in`]).
 ///
 /// # Errors
 /// Syntax errors (with position), unknown keys, vectors whose length is not the robot's DoF,
 /// links or joints that do not exist, a fault with no or several kinds, a value the simulator does
 /// not accept or a run beyond its limits ([`ScenarioFileError::Invalid`], naming the key).
 pub fn parse(text: &str, file: &str, json: bool, robot: &Robot) -> Result<ScenarioFile, ScenarioFileError> {
+    parse_in(text, file, json, robot, None)
+}
+
+/// Parses a scenario as [`parse`] does, reading the trajectory file of `reference.trajectory`
+/// (if any) relative to `dir` (the scenario file's directory).
+///
+/// # Errors
+/// As [`parse`], and [`ScenarioFileError::Trajectory`] when the trajectory file cannot be read or
+/// does not fit the robot; [`ScenarioFileError::TrajectoryWithoutDirectory`] for a trajectory
+/// reference with `dir = None`.
+pub fn parse_in(
+    text: &str,
+    file: &str,
+    json: bool,
+    robot: &Robot,
+    dir: Option<&Path>,
+) -> Result<ScenarioFile, ScenarioFileError> {
     let text = crate::input::strip_bom(text);
     let f: File = if json {
         serde_json::from_str(text).map_err(|source| ScenarioFileError::Json { file: file.into(), source })?
@@ -461,11 +541,19 @@ pub fn parse(text: &str, file: &str, json: bool, robot: &Robot) -> Result<Scenar
     };
     let cx = Context { file, robot };
     let n = robot.dof();
-    let q0 = f.q0.clone().unwrap_or_else(|| mid_range(robot));
+    let trajectory = match &f.reference {
+        Some(ReferenceFile { setpoint: None, sinusoid: None, trajectory: Some(path) }) => {
+            Some(cx.trajectory(path, dir)?)
+        }
+        _ => None,
+    };
+    // A run on a trajectory starts on it unless told otherwise.
+    let start = trajectory.as_ref().map(|tr| tr.at(0.0));
+    let q0 = f.q0.clone().unwrap_or_else(|| start.as_ref().map_or_else(|| mid_range(robot), |s| s.0.clone()));
     cx.len(&q0, "q0")?;
-    let qd0 = f.qd0.clone().unwrap_or_else(|| vec![0.0; n]);
+    let qd0 = f.qd0.clone().unwrap_or_else(|| start.as_ref().map_or_else(|| vec![0.0; n], |s| s.1.clone()));
     cx.len(&qd0, "qd0")?;
-    let reference = cx.reference(&f.reference, &q0)?;
+    let reference = cx.reference(&f.reference, &q0, trajectory)?;
     let controller = cx.controller(&f.controller)?;
     let contacts = f.contact.iter().enumerate().map(|(k, c)| cx.contact(k, c)).collect::<Result<Vec<_>, _>>()?;
     let faults = f.fault.iter().map(|x| cx.fault(x)).collect::<Result<Vec<_>, _>>()?;
@@ -502,7 +590,8 @@ pub fn parse(text: &str, file: &str, json: bool, robot: &Robot) -> Result<Scenar
     Ok(ScenarioFile { scenario, model_error: f.model_error })
 }
 
-/// Reads a scenario file (`.json` is JSON, anything else TOML) through
+/// Reads a scenario file (`.json` is JSON, anything else TOML), and the trajectory file it names
+/// relative to its directory, through
 /// [`input::read_text`](crate::input::read_text): a path that is not a regular file, or a file over
 /// [`Kind::Scenario`](crate::input::Kind::Scenario)'s limit, is refused before it is read.
 ///
@@ -514,5 +603,9 @@ pub fn read(path: impl AsRef<Path>, robot: &Robot) -> Result<ScenarioFile, Scena
     let text = crate::input::read_text(p, crate::input::Kind::Scenario)
         .map_err(|source| ScenarioFileError::Io { file: file.clone(), source })?;
     let json = p.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
-    parse(&text, &file, json, robot)
+    let dir = match p.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    parse_in(&text, &file, json, robot, Some(dir))
 }

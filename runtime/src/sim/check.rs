@@ -59,6 +59,7 @@ pub(super) fn sizes<'s>(
     let reference_fits = match &scenario.reference {
         Reference::Setpoint(q) => q.len() == n,
         Reference::Sinusoid { offset, amplitude, omega } => [offset, amplitude, omega].iter().all(|v| v.len() == n),
+        Reference::Trajectory(tr) => tr.dof() == n,
     };
     if !reference_fits {
         return Err(ScenarioError::Reference { n });
@@ -229,6 +230,8 @@ pub(super) fn values_with_memory(robot: &Robot, s: &Scenario, bytes: usize) -> R
             per_joint(robot, "reference.sinusoid.amplitude", amplitude, false, None)?;
             per_joint(robot, "reference.sinusoid.omega", omega, false, None)?;
         }
+        // Finite by construction (`Trajectory::new`).
+        Reference::Trajectory(_) => {}
     }
     let (Controller::PdGravity { kp, kd } | Controller::ComputedTorque { kp, kd }) = &s.controller;
     per_joint(robot, "controller.kp", kp, true, None)?;

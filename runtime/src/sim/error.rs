@@ -261,8 +261,10 @@ pub enum ScenarioError {
         n: usize,
     },
     /// The reference's setpoint, offsets, amplitudes or frequencies do not have one value per
-    /// joint.
-    #[error("scenario: the reference's setpoint, offset, amplitude and omega must have {n} values")]
+    /// joint, or its trajectory not one column per joint.
+    #[error(
+        "scenario: the reference's setpoint, offset, amplitude and omega (or trajectory columns) must have {n} values"
+    )]
     Reference {
         /// The robot's number of joints.
         n: usize,

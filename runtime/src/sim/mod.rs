@@ -14,13 +14,14 @@
 //! gives the time and the quantity ([`ScenarioError`]). Parts: `plant` (forward dynamics and
 //! integration), `control` (the control laws), `check`, `error`, and `elastic`: the same for a
 //! robot with elastic joints ([`simulate_elastic`]: motor-side PD + gravity compensation, the step
-//! size chosen for the stiffest joint).
+//! size chosen for the stiffest joint); `trajectory`: sampled references ([`Trajectory`]).
 
 mod check;
 mod control;
 mod elastic;
 mod error;
 mod plant;
+mod trajectory;
 
 use nalgebra::{DMatrix, DVector};
 
@@ -33,6 +34,7 @@ use self::control::ControlLaw;
 pub use self::elastic::{ElasticMeasurement, ElasticRun, STEP_RATE, simulate_elastic};
 pub use self::error::{InvalidValue, Problem, ScenarioError, Singularity};
 use self::plant::{Plant, diverged, finite};
+pub use self::trajectory::{Trajectory, TrajectoryError};
 use crate::Robot;
 use crate::algorithms::Data;
 use crate::dynamics::RuntimeDynamics;
@@ -105,6 +107,10 @@ pub enum Reference {
         /// Angular frequencies (rad/s).
         omega: Vec<Real>,
     },
+    /// Follow sampled joint positions and velocities, interpolated by cubic Hermite polynomials
+    /// (see [`Trajectory`]: exact for piecewise cubics with knots at the samples; the ends held at
+    /// rest), e.g. an excitation or friction run of [`crate::ident::excitation`].
+    Trajectory(Trajectory),
 }
 
 impl Reference {
@@ -124,6 +130,7 @@ impl Reference {
                 }
                 (q, qd, qdd)
             }
+            Reference::Trajectory(tr) => tr.at(t),
         }
     }
 }
