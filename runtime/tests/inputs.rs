@@ -9,6 +9,7 @@ use resgen_runtime::input::Kind;
 use resgen_runtime::io::calibration;
 use resgen_runtime::io::log::Log;
 use resgen_runtime::io::scenario;
+use resgen_runtime::io::trajectory;
 use resgen_runtime::parse::{LoadOptions, dh, load, par, urdf};
 
 const BOM: &str = "\u{feff}";
@@ -44,6 +45,7 @@ fn readers() -> Vec<(&'static str, Reader)> {
         ("joint log", Box::new(move |p: &Path| Log::read(p, 2).map(drop).map_err(|e| err(&e)))),
         ("thresholds file", Box::new(move |p: &Path| calibration::read(p).map(drop).map_err(|e| err(&e)))),
         ("scenario file", Box::new(move |p: &Path| scenario::read(p, &pendulum()).map(drop).map_err(|e| err(&e)))),
+        ("trajectory file", Box::new(move |p: &Path| trajectory::read(p, 2).map(drop).map_err(|e| err(&e)))),
     ]
 }
 
@@ -101,6 +103,7 @@ fn files_over_the_limit_are_refused_with_the_limit() {
     let cases = [
         ("robot.urdf", Kind::Robot, 64, "robot file", "check that the path names the right file"),
         ("thresholds.json", Kind::Thresholds, 64, "thresholds file", "check that the path names the right file"),
+        ("excite.csv", Kind::Trajectory, 256, "trajectory file", "sample the trajectory less densely or split it"),
     ];
     for (name, kind, mib, what, fix) in cases {
         let path = dir.join(name);
@@ -108,6 +111,7 @@ fn files_over_the_limit_are_refused_with_the_limit() {
         std::fs::File::create(&path).and_then(|f| f.set_len(kind.limit() + 1)).expect("sparse file");
         let e = match kind {
             Kind::Robot => load(&path, &LoadOptions::default()).map(drop).map_err(|e| e.to_string()),
+            Kind::Trajectory => trajectory::read(&path, 2).map(drop).map_err(|e| e.to_string()),
             _ => calibration::read(&path).map(drop).map_err(|e| e.to_string()),
         }
         .expect_err("refused");
@@ -149,6 +153,9 @@ fn a_byte_order_mark_is_accepted_by_the_robot_readers() {
 
 #[test]
 fn a_byte_order_mark_is_accepted_before_a_log_header() {
+    let traj = "t,q1,qd1,qdd1\n0,0.5,0,1\n0.001,0.5000005,0.001,1\n";
+    let plain = trajectory::parse(traj, "e.csv", 1).expect("plain trajectory");
+    assert_eq!(trajectory::parse(&format!("{BOM}{traj}"), "e.csv", 1).expect("trajectory with a BOM"), plain);
     let text = "t,q1,tau1\n0,0.5,1\n0.001,0.25,2\n";
     let plain = Log::parse(text, "l.csv", 1).expect("plain log");
     assert_eq!(Log::parse(&format!("{BOM}{text}"), "l.csv", 1).expect("log with a BOM"), plain);

@@ -96,7 +96,7 @@ pub fn parse(text: &str, file: &str, n: usize) -> Result<Trajectory, TrajectoryF
     };
     let cols: Vec<String> = head.split(',').map(|c| c.trim().to_ascii_lowercase()).collect();
     if cols != want.split(',').map(str::to_string).collect::<Vec<_>>() {
-        let found = if cols.len() > 1 && (cols.len() - 1) % 3 == 0 {
+        let found = if cols.len() > 1 && (cols.len() - 1).is_multiple_of(3) {
             format!(" (it has the columns of {} joints)", (cols.len() - 1) / 3)
         } else {
             String::new()

@@ -195,8 +195,8 @@ impl Trajectory {
                 qdd[i] = 0.0;
             }
         };
-        // NaN holds the first sample (no comparison is true for it); so does a single sample.
-        if last == 0 || !(t >= self.time[0]) {
+        // NaN holds the first sample; so does a trajectory of a single sample.
+        if last == 0 || t.is_nan() || t < self.time[0] {
             hold(0, q, qd, qdd);
             return;
         }
