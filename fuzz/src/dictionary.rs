@@ -364,3 +364,19 @@ pub const CALIBRATION: &[&str] = &[
     "null",
     "\"",
 ];
+
+/// Trajectory files: headers, the column names and numbers of every form.
+pub const TRAJECTORY: &[&str] = &[
+    "t,q1,qd1,qdd1\n",
+    "t,q1,q2,qd1,qd2,qdd1,qdd2\n",
+    "T,Q1,QD1,QDD1\n",
+    ",q3",
+    ",qd3",
+    ",qdd3",
+    "0,0,0,0\n",
+    "0.001,1e-300,-0,1e308\n",
+    ",nan",
+    ",inf",
+    ",-1e-17",
+    "\r\n",
+];

@@ -15,6 +15,7 @@ use resgen_runtime::eval::{Samples, State, evaluate, report};
 use resgen_runtime::io::calibration;
 use resgen_runtime::io::log::Log;
 use resgen_runtime::io::scenario;
+use resgen_runtime::io::trajectory;
 use resgen_runtime::parse::{dh, par, urdf};
 use resgen_runtime::{Data, ModelError, Robot};
 
@@ -38,6 +39,12 @@ pub const TARGETS: &[Target] = &[
     Target { name: "dh", what: "DH/MDH TOML tables", run: dh_target, dictionary: dictionary::DH },
     Target { name: "par", what: "openSYMORO .par files", run: par_target, dictionary: dictionary::PAR },
     Target { name: "log", what: "joint logs (CSV)", run: log_target, dictionary: dictionary::LOG },
+    Target {
+        name: "trajectory",
+        what: "trajectory files (CSV)",
+        run: trajectory_target,
+        dictionary: dictionary::TRAJECTORY,
+    },
     Target {
         name: "samples",
         what: "samples files of resgen eval (JSON)",
@@ -207,6 +214,32 @@ fn log_target(bytes: &[u8]) -> String {
     outcome.join(" / ")
 }
 
+/// A trajectory is read for the joint count its header suggests and for 2; an accepted one has
+/// increasing times and the right shape, and its CSV reads back as the same trajectory.
+fn trajectory_target(bytes: &[u8]) -> String {
+    let text = text(bytes);
+    let columns = text.lines().find(|l| !l.trim().is_empty()).map_or(0, |h| h.split(',').count());
+    let mut counts = vec![columns.saturating_sub(1) / 3, 2];
+    counts.sort_unstable();
+    counts.dedup();
+    let mut outcome = Vec::new();
+    for n in counts.into_iter().filter(|n| *n <= 256) {
+        match trajectory::parse(&text, "fuzz.csv", n) {
+            Ok(tr) => {
+                assert!(tr.len() > 0 && tr.dof() == n, "an accepted trajectory has samples of {n} joints");
+                assert!(tr.time().windows(2).all(|w| w[1] > w[0]), "times increase");
+                let back = trajectory::parse(&trajectory::to_csv(&tr), "fuzz-round-trip.csv", n);
+                assert_eq!(back.as_ref().ok(), Some(&tr), "the CSV of an accepted trajectory reads back the same");
+                let (q, qd, qdd) = tr.at(0.5 * (tr.start_time() + tr.end_time()));
+                assert!(q.iter().chain(&qd).chain(&qdd).all(|v| !v.is_nan()), "the interpolant is a number");
+                outcome.push(format!("ok n {} samples {}", n.min(8), tr.len().min(4)));
+            }
+            Err(e) => outcome.push(signature(&e.to_string())),
+        }
+    }
+    outcome.join(" / ")
+}
+
 fn double_pendulum() -> &'static Robot {
     static ROBOT: OnceLock<Robot> = OnceLock::new();
     ROBOT.get_or_init(|| {
@@ -301,6 +334,8 @@ mod tests {
         assert!((target("urdf").expect("urdf").run)(pendulum).starts_with("ok dof 2"));
         let log = b"t,q1,q2,tau1,tau2\n0,0,0,1,1\n0.001,0.5,0.25,1,2\n";
         assert!((target("log").expect("log").run)(log).contains("ok n 2 qd false"));
+        let trajectory = b"t,q1,qd1,qdd1\n0,0,0,0\n0.5,0.25,1,0\n";
+        assert!((target("trajectory").expect("trajectory").run)(trajectory).contains("ok n 1 samples 2"));
         let samples = br#"{"samples": [{"q": [0, 1], "qd": [0, 0], "qdd": [1, 0]}]}"#;
         assert_eq!((target("samples").expect("samples").run)(samples), "ok 1");
         let scenario = include_bytes!("../../robots/scenarios/panda_collision.toml");

@@ -1,4 +1,4 @@
-//! The finite Fourier series of Swevers et al. 1997, eq. (8), with its derivatives in closed form.
+//! The finite Fourier series of Swevers et al. 1997, with its derivatives in closed form.
 
 use nalgebra::DMatrix;
 

@@ -4,8 +4,8 @@
 //! # Excitation: finite Fourier series
 //!
 //! Each joint follows a finite Fourier series of `L` harmonics of the fundamental `ω_f = 2π/T`
-//! (Swevers, Ganseman, Tükel, De Schutter & Sas, "Optimal robot excitation and identification",
-//! IEEE T-RA 13(5), 1997, eq. (8)):
+//! (Swevers, Ganseman, Tükel, De Schutter & Van Brussel, "Optimal robot excitation and
+//! identification", IEEE T-RA 13(5), 1997, their trajectory parametrization):
 //!
 //! ```text
 //! q_i(t) = q_i0 + Σ_{l=1..L} a_il/(ω_f l) sin(ω_f l t) − b_il/(ω_f l) cos(ω_f l t)
@@ -28,7 +28,7 @@
 //!   [`DEFAULT_ACCELERATION_LIMIT`]). They hold at every time, not only at samples
 //!   ([`FourierTrajectory::extents`]): a trigonometric polynomial `p` of degree `L` sampled at `M`
 //!   equally spaced points of its period satisfies Bernstein's inequality `‖p'‖∞ ≤ L ω_f ‖p‖∞`
-//!   (Zygmund, *Trigonometric Series*, 3rd ed. 2002, vol. II, ch. X, (3.13)), so between two grid
+//!   (for trigonometric polynomials; Zygmund, *Trigonometric Series*, 3rd ed. 2002), so between two grid
 //!   points it moves by at most `(π L / M) ‖p‖∞` and `‖p‖∞ ≤ max_k |p(t_k)| / (1 − π L / M)`; with
 //!   `M = 128 L` the bounds exceed the sampled extremes by 2.5 % at most.
 //! * **Feasibility by scaling**: the motion of joint `i` about its offset is linear in its
@@ -59,8 +59,8 @@
 //!
 //! # Friction: constant-velocity runs
 //!
-//! [`friction_runs`] writes the runs of step 1 of the two-step identification (Mronga et al.,
-//! IROS 2016, §II-D-2; [`super::friction`]): one joint moves at a time while the others hold a
+//! [`friction_runs`] writes the runs of step 1 of the two-step identification (seed 002:
+//! Vorndamme, Schappler, Tödtheide & Haddadin, IROS 2016, §II-D-2; [`super::friction`]): one joint moves at a time while the others hold a
 //! configuration; each moving joint sweeps its range at several speeds in both directions, each
 //! sweep a trapezoidal velocity profile (a ramp at the acceleration limit, a plateau of
 //! [`FrictionRunOptions::plateau`] seconds, a ramp down) with rests between sweeps. The plateaus
