@@ -122,6 +122,12 @@ fn excite_writes_a_trajectory_its_coefficients_and_simulate_tracks_it() {
         })
         .fold(0.0, Real::max);
     assert!(worst < 1e-3, "tracking error {worst}");
+    // The trajectory file is an input of the simulation: never its output.
+    let before = std::fs::read(&out).unwrap();
+    let o = resgen(&["simulate", "robots/double_pendulum.urdf", "--scenario", path(&scenario), "--out", path(&out)]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).contains("is the same file as the scenario's reference.trajectory"), "{}", text(&o.stderr));
+    assert_eq!(std::fs::read(&out).unwrap(), before);
 }
 
 #[test]

@@ -46,6 +46,7 @@ fn a_scenario_tracks_its_trajectory_file_from_its_start() {
     let robot = pendulum();
     let sf = scenario::read(dir.join("s.toml"), &robot).unwrap();
     let Reference::Trajectory(read) = &sf.scenario.reference else { panic!("{:?}", sf.scenario.reference) };
+    assert_eq!(sf.trajectory_file, Some(dir.join("sub/excite.csv")));
     assert_eq!(read, &trajectory::parse(&trajectory::to_csv(&tr), "x", 2).unwrap());
     // The run starts on the trajectory: q0 = q(0), at rest.
     let (q0, _, _) = f.state(0.0);

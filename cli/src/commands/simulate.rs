@@ -8,12 +8,13 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use resgen_runtime::Robot;
 use resgen_runtime::io::log::Log;
-use resgen_runtime::io::scenario;
+use resgen_runtime::io::scenario::{self, ScenarioFile};
 use resgen_runtime::model::RobotBuilder;
 use resgen_runtime::model::elastic::{ElasticModel, ElasticRobot};
 use resgen_runtime::sim::{Sample, Scenario, simulate, simulate_elastic, with_model_error};
 
 use crate::error::Error;
+use crate::output::NamedPath;
 use crate::robot::{ElasticArgs, RobotArgs};
 
 /// Arguments of `resgen simulate`.
@@ -48,21 +49,22 @@ pub struct SimulateArgs {
 /// When an output path cannot be used or is an input (checked first), as [`simulate_files`], and
 /// when an output file cannot be written.
 pub fn run(args: &SimulateArgs) -> Result<(), Error> {
+    let outputs = [("--out", Some(args.out.as_path())), ("--truth", args.truth.as_deref())];
     crate::output::check_outputs(
         &[
             ("the robot file", Some(&args.robot.robot)),
             ("--scenario", Some(&args.scenario)),
             ("--elastic", args.elastic.elastic.as_deref()),
         ],
-        &[("--out", Some(&args.out)), ("--truth", args.truth.as_deref())],
+        &outputs,
     )?;
     let (description, robot) = args.robot.load_with_description()?;
     let (log, truth) = match args.elastic.load(&robot, &args.robot.robot)? {
         Some(elastic) => {
             let model = args.elastic.model();
-            simulate_elastic_files(&elastic, model, &description, &args.scenario, !args.no_velocity)?
+            simulate_elastic_files(&elastic, model, &description, &args.scenario, !args.no_velocity, &outputs)?
         }
-        None => simulate_files(&robot, &description, &args.scenario, !args.no_velocity)?,
+        None => simulate_files(&robot, &description, &args.scenario, !args.no_velocity, &outputs)?,
     };
     write(&args.out, &log)?;
     if let Some(path) = &args.truth {
@@ -77,19 +79,31 @@ fn write(path: &Path, text: &str) -> Result<(), Error> {
     crate::output::write_output(path, text.as_bytes())
 }
 
+/// Reads the scenario and checks that none of `outputs` is the trajectory file it names (an input
+/// known only once the scenario is read).
+fn read_scenario(path: &Path, robot: &Robot, outputs: &[NamedPath<'_>]) -> Result<ScenarioFile, Error> {
+    let sf = scenario::read(path, robot)?;
+    if let Some(file) = &sf.trajectory_file {
+        crate::output::check_outputs(&[("the scenario's reference.trajectory", Some(file))], outputs)?;
+    }
+    Ok(sf)
+}
+
 /// Simulates; returns the log CSV and the ground-truth CSV
 /// (`t,tau_ext1..n,tau_fault1..n,contact` with `contact` the 1-based link in contact, 0 for none).
 ///
 /// # Errors
-/// When the scenario file cannot be read or does not fit the robot, the controller's perturbed
-/// model cannot be built, or the simulation fails.
+/// When the scenario file cannot be read or does not fit the robot, one of `outputs` is the
+/// scenario's trajectory file, the controller's perturbed model cannot be built, or the simulation
+/// fails.
 pub fn simulate_files(
     robot: &Robot,
     description: &RobotBuilder,
     scenario_path: &Path,
     with_velocity: bool,
+    outputs: &[NamedPath<'_>],
 ) -> Result<(String, String), Error> {
-    let sf = scenario::read(scenario_path, robot)?;
+    let sf = read_scenario(scenario_path, robot, outputs)?;
     let failed = |source| Error::Simulate { scenario: scenario_path.to_path_buf(), source };
     let controller_model = match sf.model_error {
         Some(m) => with_model_error(description, m.min, m.max, m.seed).map_err(failed)?,
@@ -114,8 +128,9 @@ pub fn simulate_elastic_files(
     description: &RobotBuilder,
     scenario_path: &Path,
     with_velocity: bool,
+    outputs: &[NamedPath<'_>],
 ) -> Result<(String, String), Error> {
-    let sf = scenario::read(scenario_path, plant.robot())?;
+    let sf = read_scenario(scenario_path, plant.robot(), outputs)?;
     let failed = |source| Error::Simulate { scenario: scenario_path.to_path_buf(), source };
     let controller_model = match sf.model_error {
         Some(m) => {

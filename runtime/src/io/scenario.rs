@@ -191,6 +191,9 @@ pub struct ScenarioFile {
     pub scenario: Scenario,
     /// Model error of the controller's model.
     pub model_error: Option<ModelErrorFile>,
+    /// The trajectory file the reference was read from (`reference.trajectory`, joined to the
+    /// scenario's directory), so that a caller can keep its outputs off it.
+    pub trajectory_file: Option<std::path::PathBuf>,
 }
 
 /// Why a scenario file could not be turned into a [`Scenario`] for a robot.
@@ -541,11 +544,11 @@ pub fn parse_in(
     };
     let cx = Context { file, robot };
     let n = robot.dof();
-    let trajectory = match &f.reference {
+    let (trajectory, trajectory_file) = match &f.reference {
         Some(ReferenceFile { setpoint: None, sinusoid: None, trajectory: Some(path) }) => {
-            Some(cx.trajectory(path, dir)?)
+            (Some(cx.trajectory(path, dir)?), dir.map(|d| d.join(path)))
         }
-        _ => None,
+        _ => (None, None),
     };
     // A run on a trajectory starts on it unless told otherwise.
     let start = trajectory.as_ref().map(|tr| tr.at(0.0));
@@ -587,7 +590,7 @@ pub fn parse_in(
     if let Some(m) = &f.model_error {
         crate::sim::check_model_error(m.min, m.max).map_err(|source| cx.invalid(source))?;
     }
-    Ok(ScenarioFile { scenario, model_error: f.model_error })
+    Ok(ScenarioFile { scenario, model_error: f.model_error, trajectory_file })
 }
 
 /// Reads a scenario file (`.json` is JSON, anything else TOML), and the trajectory file it names

@@ -2,34 +2,36 @@
 //! simulator's controller tracks ([`Reference::Trajectory`](super::Reference::Trajectory)), e.g.
 //! the excitation and friction runs of [`crate::ident::excitation`].
 //!
-//! # Interpolation
-//!
-//! Between two samples the reference is the cubic Hermite interpolant of the positions and
-//! velocities (de Boor, *A Practical Guide to Splines*, rev. ed. 2001, ch. IV, "piecewise cubic
-//! Hermite interpolation"): on `[t_k, t_{k+1}]`, with `h = t_{k+1} − t_k` and `s = (t − t_k)/h`,
-//!
-//! ```text
-//! q(t) = h00(s) q_k + h h10(s) q̇_k + h01(s) q_{k+1} + h h11(s) q̇_{k+1}
-//! h00 = 2s³ − 3s² + 1,  h10 = s³ − 2s² + s,  h01 = −2s³ + 3s²,  h11 = s³ − s²
-//! ```
-//!
-//! and `q̇(t)`, `q̈(t)` are its first and second derivatives. So `q` and `q̇` are continuous and go
-//! through every sample, and a motion that is a polynomial of degree at most 3 between consecutive
-//! samples is reproduced exactly, its `q̈` included: the constant-acceleration segments of a
-//! trapezoidal velocity profile whose switching times are sample times, for one. A smooth motion
-//! sampled at `h` is reproduced to `O(h⁴)` in `q` and `O(h²)` in `q̈`. The samples' `q̈` are kept
-//! (a robot's controller may use them as feedforward) but the interpolant does not use them: `q̈`
-//! is the interpolant's, consistent with `q` and `q̇`.
-//!
-//! Before the first sample the reference holds the first position, after the last one the last
-//! position, both with zero velocity and acceleration (a trajectory that starts and ends at rest
-//! is continuous there); a trajectory of a single sample holds its position.
+//! See [`Trajectory`] for the interpolation between the samples.
 
 use nalgebra::DMatrix;
 
 use crate::spatial::Real;
 
-/// A sampled joint trajectory (see the [module docs](self)).
+/// A sampled joint trajectory.
+///
+/// # Interpolation
+///
+/// Between two samples the reference is the cubic Hermite interpolant of the positions and
+/// velocities (de Boor, *A Practical Guide to Splines*, rev. ed. 2001, ch. IV, "piecewise cubic
+/// Hermite interpolation"): on `[t_k, t_{k+1}]`, with `h = t_{k+1} − t_k` and `s = (t − t_k)/h`,
+///
+/// ```text
+/// q(t) = h00(s) q_k + h h10(s) q̇_k + h01(s) q_{k+1} + h h11(s) q̇_{k+1}
+/// h00 = 2s³ − 3s² + 1,  h10 = s³ − 2s² + s,  h01 = −2s³ + 3s²,  h11 = s³ − s²
+/// ```
+///
+/// and `q̇(t)`, `q̈(t)` are its first and second derivatives. So `q` and `q̇` are continuous and go
+/// through every sample, and a motion that is a polynomial of degree at most 3 between consecutive
+/// samples is reproduced exactly, its `q̈` included: the constant-acceleration segments of a
+/// trapezoidal velocity profile whose switching times are sample times, for one. A smooth motion
+/// sampled at `h` is reproduced to `O(h⁴)` in `q` and `O(h²)` in `q̈`. The samples' `q̈` are kept
+/// (a robot's controller may use them as feedforward) but the interpolant does not use them: `q̈`
+/// is the interpolant's, consistent with `q` and `q̇`.
+///
+/// Before the first sample the reference holds the first position, after the last one the last
+/// position, both with zero velocity and acceleration (a trajectory that starts and ends at rest
+/// is continuous there); a trajectory of a single sample holds its position.
 ///
 /// Built by [`Trajectory::new`], which checks its shape and values, so every trajectory has at
 /// least one sample, strictly increasing finite times and finite values.
@@ -161,7 +163,7 @@ impl Trajectory {
         &self.qd
     }
 
-    /// Accelerations as sampled, `N × n` (not used by the interpolant, see the [module docs](self)).
+    /// Accelerations as sampled, `N × n` (not used by the interpolant, see [`Trajectory`]).
     pub fn qdd(&self) -> &DMatrix<Real> {
         &self.qdd
     }
@@ -176,7 +178,7 @@ impl Trajectory {
         self.time[self.time.len() - 1]
     }
 
-    /// `(q, q̇, q̈)` at time `t`, each of length `n` (see the [module docs](self)).
+    /// `(q, q̇, q̈)` at time `t`, each of length `n` (the interpolant of [`Trajectory`]).
     pub fn at(&self, t: Real) -> (Vec<Real>, Vec<Real>, Vec<Real>) {
         let n = self.dof();
         let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);

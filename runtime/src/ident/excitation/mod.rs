@@ -108,7 +108,7 @@ mod runs;
 
 pub use fourier::{Extent, FourierTrajectory, GRID_PER_HARMONIC};
 pub use optimize::{
-    Criterion, Excitation, ExcitationOptions, Score, optimize_excitation, score, stacked_base_regressor,
+    Criterion, Excitation, ExcitationOptions, MAX_HARMONICS, Score, optimize_excitation, score, stacked_base_regressor,
 };
 pub use runs::{FrictionRunOptions, FrictionRuns, JointRun, Plateau, friction_runs};
 
