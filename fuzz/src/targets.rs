@@ -226,7 +226,7 @@ fn trajectory_target(bytes: &[u8]) -> String {
     for n in counts.into_iter().filter(|n| *n <= 256) {
         match trajectory::parse(&text, "fuzz.csv", n) {
             Ok(tr) => {
-                assert!(tr.len() > 0 && tr.dof() == n, "an accepted trajectory has samples of {n} joints");
+                assert!(!tr.is_empty() && tr.dof() == n, "an accepted trajectory has samples of {n} joints");
                 assert!(tr.time().windows(2).all(|w| w[1] > w[0]), "times increase");
                 let back = trajectory::parse(&trajectory::to_csv(&tr), "fuzz-round-trip.csv", n);
                 assert_eq!(back.as_ref().ok(), Some(&tr), "the CSV of an accepted trajectory reads back the same");
