@@ -10,13 +10,15 @@ use resgen_runtime::Robot;
 use resgen_runtime::algorithms::{Data, rnea};
 use resgen_runtime::ident::estimate::{LeastSquaresOptions, least_squares};
 use resgen_runtime::ident::excitation::{
-    Criterion, Excitation, ExcitationError, ExcitationOptions, FrictionRunOptions, friction_runs, optimize_excitation,
-    score, stacked_base_regressor,
+    Criterion, DEFAULT_ACCELERATION_LIMIT, DEFAULT_VELOCITY_LIMIT, Excitation, ExcitationError, ExcitationOptions,
+    FrictionRunOptions, friction_runs, optimize_excitation, score, stacked_base_regressor,
 };
 use resgen_runtime::ident::friction::{FrictionLog, FrictionOptions, JointMotion, identify_friction};
 use resgen_runtime::ident::regressor::{RegressorData, regressor};
 use resgen_runtime::ident::{ParameterLayout, ParameterSet, robot_with_parameters, standard_parameters};
+use resgen_runtime::model::JointKind;
 use resgen_runtime::parse::{LoadOptions, load};
+use resgen_runtime::sample_models::{TreeOptions, random_tree};
 use resgen_runtime::spatial::Real;
 
 fn robot(name: &str) -> Robot {
@@ -103,6 +105,22 @@ fn optimized_series_keep_the_limits_start_at_rest_and_lower_the_condition_number
             "{name}: L = {}, cond {:.4e} -> {:.4e} in {} evaluations, {:?}",
             options.harmonics, e.initial.condition, e.optimized.condition, e.evaluations, e.elapsed
         );
+    }
+}
+
+#[test]
+fn a_tree_with_prismatic_joints_is_excited_within_its_limits() {
+    let options = TreeOptions { prismatic: 0.4, chain: 0.5, ..TreeOptions::default() };
+    let r = random_tree(4, 3, options).unwrap();
+    assert_eq!(r.joints().iter().filter(|j| j.kind == JointKind::Prismatic).count(), 2);
+    let e = optimize_excitation(&r, &quick(3, 200)).unwrap();
+    check_excitation("random tree", &r, &e);
+    // The robot's velocity limits, else the defaults; prismatic joints take a fifth of the
+    // rotational defaults, in m/s and m/s².
+    for (j, w) in r.joints().iter().zip(&e.windows) {
+        let unit = if j.kind == JointKind::Prismatic { 0.2 } else { 1.0 };
+        let velocity = j.limits.and_then(|l| l.velocity).filter(|v| *v > 0.0).unwrap_or(DEFAULT_VELOCITY_LIMIT * unit);
+        assert_eq!((w.velocity, w.acceleration), (velocity, DEFAULT_ACCELERATION_LIMIT * unit), "{}", j.name);
     }
 }
 
