@@ -125,3 +125,43 @@ fn the_generated_observer_refuses_non_finite_input_and_rejects_bad_gains() {
     gains[6] = f64::INFINITY;
     assert!(gen_el::ElasticResidualObserver::new(gains, DT, gen_el::ElasticTorqueSource::Stiffness).is_none());
 }
+
+#[test]
+fn the_elastic_observer_steps_do_not_allocate() {
+    use resgen_runtime::observers::elastic::energy::ElasticEnergyObserver;
+    let robot = panda_elastic();
+    let q = [0.1, 0.3, -0.2, -1.6, 0.1, 1.9, 0.7];
+    let qd = [0.2, -0.1, 0.3, 0.1, -0.2, 0.4, 0.1];
+    let theta: Vec<f64> = q.iter().map(|v| v + 1e-3).collect();
+    let tau = [1.0; 7];
+    let sample = ElasticSample { q: &q, qd: &qd, theta: &theta, thetad: &qd, tau_m: &tau, tau_j: &tau };
+    let sources = [
+        (TorqueSource::JointTorque, gen_el::ElasticTorqueSource::JointTorque),
+        (TorqueSource::Stiffness, gen_el::ElasticTorqueSource::Stiffness),
+        (TorqueSource::Total, gen_el::ElasticTorqueSource::Total),
+    ];
+    for (rt_source, gen_source) in sources {
+        let mut runtime = RuntimeElasticDynamics::new(robot.clone(), ElasticModel::Spong);
+        let mut generated = gen_el::Model;
+        let cfg = ElasticMomentumConfig::from_robot(&robot, GAIN, DT, rt_source, 0.0);
+        let (mut a, mut b) =
+            (ElasticMomentumObserver::new(cfg.clone()).unwrap(), ElasticMomentumObserver::new(cfg).unwrap());
+        let mut energy =
+            ElasticEnergyObserver::new(GAIN, DT, rt_source, vec![resgen_runtime::observers::Friction::NONE; 7])
+                .unwrap();
+        let mut fixed = gen_el::ElasticResidualObserver::new([GAIN; 7], DT, gen_source).unwrap();
+        let theta_arr = arr(&theta);
+        let info = allocation_counter::measure(|| {
+            for _ in 0..3 {
+                a.step(&mut runtime, &sample).unwrap();
+                b.step(&mut generated, &sample).unwrap();
+                energy.step(&mut runtime, &sample).unwrap();
+                assert!(fixed.step(&q, &qd, &theta_arr, &qd, &tau, &tau));
+            }
+        });
+        assert_eq!(info.count_total, 0, "{}: an elastic observer step allocated", rt_source.name());
+    }
+    // The counter does see allocations (so the zeros above mean something).
+    let seen = allocation_counter::measure(|| drop(std::hint::black_box(robot.clone())));
+    assert!(seen.count_total > 0);
+}
