@@ -300,7 +300,7 @@ pub fn build(
     let written = write_crate(
         robot,
         elastic.map(|e| (e.robot, e.model)),
-        None,
+        false,
         &robot_dir,
         label,
         None,

@@ -118,7 +118,8 @@ fn generate_regressor_adds_the_identification_functions() {
     assert!(
         b.lines().next().is_some_and(|l| l.ends_with("from robots/double_pendulum.urdf --regressor; do not edit."))
     );
-    // Two bodies, two joints: 10 · 2 + 3 · 2 standard parameters; no base columns, no base regressor.
+    // Two bodies, two joints: 10 · 2 + 3 · 2 standard parameters; the base regressors on the
+    // independent columns of the base-parameter computation.
     for item in [
         "pub const PARAMS: usize = 26;",
         "pub const PARAM_NAMES: [&str; PARAMS] = [",
@@ -128,10 +129,22 @@ fn generate_regressor_adds_the_identification_functions() {
         "pub fn coulomb_signs(qd: &[f64; DOF]) -> [f64; DOF]",
         "pub fn momentum_regressor(q: &[f64; DOF], qd: &[f64; DOF]) -> SMatrix<f64, DOF, PARAMS>",
         "pub fn beta_regressor(q: &[f64; DOF], qd: &[f64; DOF]) -> SMatrix<f64, DOF, PARAMS>",
+        "pub const BASE_PARAMS: usize = ",
+        "pub const BASE_COLUMNS: [usize; BASE_PARAMS] = [",
+        "pub const BASE_PARAMETERS: [f64; BASE_PARAMS] = [",
+        "pub fn base_regressor(",
+        "pub fn base_momentum_regressor(",
+        "pub fn base_beta_regressor(",
     ] {
         assert!(b.contains(item) && !a.contains(item), "{item}");
     }
-    assert!(!b.contains("base_regressor"));
+    // Fewer base parameters than standard ones (a planar chain regroups most of them).
+    let base: usize = b
+        .lines()
+        .find_map(|l| l.strip_prefix("pub const BASE_PARAMS: usize = "))
+        .and_then(|v| v.trim_end_matches(';').parse().ok())
+        .expect("BASE_PARAMS");
+    assert!(base > 0 && base < 26, "{base}");
     // Everything of the default crate is still there, unchanged (but the lines naming the source).
     let lines: std::collections::HashSet<&str> = b.lines().collect();
     let missing: Vec<&str> = a.lines().filter(|l| !l.contains(robot) && !lines.contains(l)).collect();

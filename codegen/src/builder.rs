@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 use resgen_runtime::parse::{LoadOptions, load};
 
 use crate::emit::ident::module_name;
-use crate::emit::krate::{Mode, lib_rs};
+use crate::emit::krate::{Mode, lib_rs, lib_rs_full};
+use crate::model::regressor::derive_regressor;
 use crate::model::{Selection, derive};
 use crate::{CodegenError, write_if_changed};
 
@@ -59,6 +60,7 @@ pub struct Builder {
     out_dir: Option<PathBuf>,
     no_rerun: bool,
     no_runtime: bool,
+    regressor: bool,
     /// The first `lock`/`param` given before any robot (reported by `generate`).
     orphan: Option<(&'static str, String)>,
 }
@@ -130,6 +132,15 @@ impl Builder {
         self
     }
 
+    /// Whether the modules also get the identification regressors (default: no): `PARAMS`,
+    /// `PARAM_NAMES`, `STANDARD_PARAMETERS`, `regressor`, `momentum_regressor`, `beta_regressor`,
+    /// and the base regressors with `BASE_PARAMS`, `BASE_COLUMNS`, `BASE_PARAM_NAMES` (the base
+    /// columns of [`crate::base_regressor_options`]), as `resgen generate --regressor`.
+    pub fn regressor(&mut self, yes: bool) -> &mut Self {
+        self.regressor = yes;
+        self
+    }
+
     /// Generates `<out_dir>/<module>.rs` for every robot, writing only files whose bytes changed;
     /// `<module>` is the robot file's stem made into an identifier.
     ///
@@ -160,7 +171,21 @@ impl Builder {
         let stem = input.path.file_stem().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
         let label = input.path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
         let module = module_name(&stem);
-        let src = lib_rs(&robot, &d, &label, Mode::Module { module: module.clone(), runtime: !self.no_runtime })?;
+        let mode = Mode::Module { module: module.clone(), runtime: !self.no_runtime };
+        let src = if self.regressor {
+            let options = crate::base_regressor_options(&robot)?;
+            let rd = derive_regressor(&robot);
+            lib_rs_full(
+                &robot,
+                &d,
+                None,
+                Some((&rd, options.base_columns.as_deref(), options.base_values.as_deref())),
+                &label,
+                mode,
+            )?
+        } else {
+            lib_rs(&robot, &d, &label, mode)?
+        };
         let path = out_dir.join(format!("{module}.rs"));
         let changed = write_if_changed(&path, src.lib_rs.as_bytes())?;
         Ok(Generated { robot: robot.name().to_string(), module, path, changed })

@@ -74,4 +74,8 @@ pub enum CodegenError {
         /// What is wrong with the list.
         message: String,
     },
+    /// The base parameters of the robot could not be computed (for a crate with the base
+    /// regressors).
+    #[error(transparent)]
+    Ident(#[from] resgen_runtime::ident::IdentError),
 }

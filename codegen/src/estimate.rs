@@ -51,6 +51,31 @@ pub struct SizeEstimate {
     pub memory_bytes: u64,
 }
 
+/// Growth of the crate with the elastic-joint functions (`generate --elastic`): measured ×1.90
+/// (UR5) and ×2.05 (Panda), rounded up.
+pub const ELASTIC_FACTOR: f64 = 2.25;
+
+/// Growth of the crate with the identification regressors and base regressors (`generate
+/// --regressor`): measured ×1.47 (Panda), ×1.60 (YuMi arm), ×1.64 (UR5), ×1.69 (PUMA 560),
+/// rounded up.
+pub const REGRESSOR_FACTOR: f64 = 1.9;
+
+impl SizeEstimate {
+    /// The estimate of a crate with the optional parts: the elastic-joint functions
+    /// ([`ELASTIC_FACTOR`]) and the identification regressors ([`REGRESSOR_FACTOR`]).
+    pub fn with_parts(self, elastic: bool, regressor: bool) -> SizeEstimate {
+        let mut f = 1.0;
+        if elastic {
+            f *= ELASTIC_FACTOR;
+        }
+        if regressor {
+            f *= REGRESSOR_FACTOR;
+        }
+        let lib_rs_bytes = (self.lib_rs_bytes as f64 * f) as u64;
+        SizeEstimate { lib_rs_bytes, memory_bytes: lib_rs_bytes.saturating_mul(MEMORY_PER_OUTPUT_BYTE) }
+    }
+}
+
 /// The fit of the [module docs](self): constant and per unit of summed depth (bytes).
 const FIT: (f64, f64) = (41_600.0, 23_000.0);
 

@@ -115,13 +115,16 @@ pub fn generate_elastic(
 }
 
 /// Options of [`generate_regressor`]: what the identification part of the crate holds.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct RegressorOptions {
     /// The columns of the independent standard parameters (indices into the standard parameters
     /// `π`, strictly increasing), as the numeric base-parameter computation finds them: with them,
     /// the crate also gets the base regressors (`base_regressor`, `base_momentum_regressor`,
     /// `base_beta_regressor`) and the constants `BASE_PARAMS`, `BASE_COLUMNS`, `BASE_PARAM_NAMES`.
     pub base_columns: Option<Vec<usize>>,
+    /// The robot's base parameter values `π_b`, one per base column: with them, the crate also gets
+    /// `BASE_PARAMETERS`.
+    pub base_values: Option<Vec<f64>>,
 }
 
 /// As [`generate`], with the identification part ([`crate::model::regressor`]) after the rest: the
@@ -143,7 +146,7 @@ pub struct RegressorOptions {
 ///     standalone: false,
 /// };
 /// // Two bodies and two joints: 26 standard parameters, of which columns 5, 9, 15, 19 are kept.
-/// let regressor = RegressorOptions { base_columns: Some(vec![5, 9, 15, 19]) };
+/// let regressor = RegressorOptions { base_columns: Some(vec![5, 9, 15, 19]), base_values: None };
 /// let krate = generate_regressor(&robot, &regressor, &options)?;
 /// assert!(krate.lib_rs.contains("pub const PARAMS: usize = 26;"));
 /// assert!(krate.lib_rs.contains("pub const BASE_COLUMNS: [usize; BASE_PARAMS] = [5, 9, 15, 19];"));
@@ -167,8 +170,36 @@ pub fn generate_regressor(
     }
     let d = derive(robot, Selection::default());
     let rd = derive_regressor(robot);
-    let src = lib_rs_full(robot, &d, None, Some((&rd, base)), &options.source_label, Mode::Crate)?;
+    if let (Some(cols), Some(values)) = (base, &regressor.base_values) {
+        if values.len() != cols.len() {
+            return Err(CodegenError::BaseColumns {
+                robot: robot.name().to_string(),
+                message: format!("{} base values for {} base columns", values.len(), cols.len()),
+            });
+        }
+    }
+    let values = regressor.base_values.as_deref().filter(|_| base.is_some());
+    let src = lib_rs_full(robot, &d, None, Some((&rd, base, values)), &options.source_label, Mode::Crate)?;
     Ok(assemble(robot, src, options))
+}
+
+/// The regressor options of a crate with the base regressors of `robot`: the independent columns
+/// of the whole standard parameter vector (inertial, `IA`, `FV`, `FS`) as the runtime's numeric
+/// base-parameter computation finds them (`resgen_runtime::ident::base`, Gautier's method; the
+/// column choice only, the regressors themselves are derived symbolically).
+///
+/// # Errors
+/// [`CodegenError::Ident`] when the base parameters cannot be computed (a robot without moving
+/// joints, an ambiguous rank).
+pub fn base_regressor_options(robot: &Robot) -> Result<RegressorOptions, CodegenError> {
+    use resgen_runtime::ident::{BaseOptions, ParameterSet, base_parameters};
+    let base = base_parameters(robot, ParameterSet::All, &BaseOptions::default())?;
+    let pi = resgen_runtime::ident::standard_parameters(robot);
+    let values = base.base_values(pi.as_slice()).map_err(resgen_runtime::ident::IdentError::from)?;
+    Ok(RegressorOptions {
+        base_columns: Some(base.independent().to_vec()),
+        base_values: Some(values.as_slice().to_vec()),
+    })
 }
 
 /// Checks that `cols` are strictly increasing indices of `robot`'s standard parameters.

@@ -52,3 +52,21 @@ fn locks_apply_to_the_robot_added_last() {
     let text = std::fs::read_to_string(&out[0].path).expect("read");
     assert!(text.contains("pub const DOF: usize = 1;"), "joint2 is locked");
 }
+
+#[test]
+fn the_regressor_option_adds_the_base_regressors() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let written =
+        Builder::new().robot(robot_file()).regressor(true).out_dir(dir.path()).emit_rerun_if_changed(false).generate();
+    let written = written.expect("generated");
+    let text = std::fs::read_to_string(&written[0].path).expect("module");
+    for item in
+        ["pub const PARAMS: usize = 26;", "pub fn regressor(", "pub const BASE_PARAMETERS", "pub fn base_regressor("]
+    {
+        assert!(text.contains(item), "{item}");
+    }
+    let plain = tempfile::tempdir().expect("tempdir");
+    let written = Builder::new().robot(robot_file()).out_dir(plain.path()).emit_rerun_if_changed(false).generate();
+    let text = std::fs::read_to_string(&written.expect("generated")[0].path).expect("module");
+    assert!(!text.contains("pub fn regressor("), "the regressor is opt-in");
+}

@@ -164,3 +164,36 @@ fn names_follow_the_layout() {
     assert_eq!(pi[21], robot.joints()[1].drive.rotor_inertia);
     assert_eq!(pi[25], robot.joints()[1].drive.coulomb_friction);
 }
+
+#[test]
+fn the_size_estimate_covers_the_regressor_and_elastic_parts() {
+    use resgen_codegen::estimate::estimate;
+    use resgen_codegen::{CrateOptions, base_regressor_options, generate, generate_elastic, generate_regressor};
+    let options =
+        CrateOptions { source_label: String::new(), runtime_path: String::new(), package: None, standalone: false };
+    let root = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../robots"));
+    for file in ["ur5.urdf", "puma560.toml"] {
+        let robot = load(root.join(file), &LoadOptions::default()).unwrap();
+        let e = estimate(&robot);
+        let plain = generate(&robot, &options).unwrap().lib_rs.len() as u64;
+        let with = generate_regressor(&robot, &base_regressor_options(&robot).unwrap(), &options).unwrap();
+        let with = with.lib_rs.len() as u64;
+        assert!(with > plain);
+        // The estimate with the part grows at least as much as the crate does.
+        let (e0, e1) = (e.lib_rs_bytes as f64, e.with_parts(false, true).lib_rs_bytes as f64);
+        assert!(
+            e1 / e0 >= with as f64 / plain as f64,
+            "{file}: estimate ×{} vs emitted ×{}",
+            e1 / e0,
+            with as f64 / plain as f64
+        );
+        assert!(with <= e.with_parts(false, true).lib_rs_bytes, "{file}: {with} bytes emitted");
+    }
+    let robot = load(root.join("ur5.urdf"), &LoadOptions::default()).unwrap();
+    let e = estimate(&robot);
+    let plain = generate(&robot, &options).unwrap().lib_rs.len() as f64;
+    let elastic = resgen_runtime::parse::elastic::load(root.join("ur5.elastic.toml"), robot).unwrap();
+    let model = resgen_runtime::model::elastic::ElasticModel::Complete;
+    let with = generate_elastic(&elastic, model, &options).unwrap().lib_rs.len() as f64;
+    assert!(e.with_parts(true, false).lib_rs_bytes as f64 / e.lib_rs_bytes as f64 >= with / plain);
+}

@@ -133,7 +133,7 @@ fn a_generated_crate_with_the_regressors_builds_and_agrees_with_the_runtime() {
         package: Some("resgen-regressor-probe-robot".into()),
         standalone: true,
     };
-    let regressor = RegressorOptions { base_columns: Some(cols.clone()) };
+    let regressor = RegressorOptions { base_columns: Some(cols.clone()), base_values: Some(pi_b.as_slice().to_vec()) };
     let krate = generate_regressor(&robot, &regressor, &options).unwrap();
     let names: Vec<&str> = krate.ops.iter().map(|(f, _)| f.as_str()).collect();
     assert!(names.ends_with(&[
@@ -181,7 +181,8 @@ fn a_generated_crate_with_the_regressors_builds_and_agrees_with_the_runtime() {
          fn main() {{\n    \
          show(\"pi\", &robot::STANDARD_PARAMETERS);\n    \
          let cols: Vec<f64> = robot::BASE_COLUMNS.iter().map(|&c| c as f64).collect();\n    \
-         show(\"cols\", &cols);\n{body}}}\n"
+         show(\"cols\", &cols);\n    \
+         show(\"pib\", &robot::BASE_PARAMETERS);\n{body}}}\n"
     );
     let probe = dir.path().join("probe");
     std::fs::create_dir_all(probe.join("src")).unwrap();
@@ -215,6 +216,7 @@ fn a_generated_crate_with_the_regressors_builds_and_agrees_with_the_runtime() {
     close(&v["pi"], pi.as_slice(), "STANDARD_PARAMETERS");
     let got_cols: Vec<usize> = v["cols"].iter().map(|&c| c as usize).collect();
     assert_eq!(got_cols, cols);
+    close(&v["pib"], pi_b.as_slice(), "BASE_PARAMETERS");
     let mut data = Data::new(&robot);
     let mut dynamics = RuntimeDynamics::new(robot.clone());
     let b = cols.len();

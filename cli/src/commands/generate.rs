@@ -17,7 +17,7 @@ use std::time::Instant;
 
 use clap::Args;
 use resgen_codegen::estimate::{GENERATED_SIZE_LIMIT, GENERATED_SIZE_WARNING, estimate};
-use resgen_codegen::{CrateOptions, GeneratedCrate, RegressorOptions, WrittenFiles, source_label};
+use resgen_codegen::{CrateOptions, GeneratedCrate, WrittenFiles, source_label};
 use resgen_runtime::Robot;
 use resgen_runtime::spatial::Real;
 
@@ -81,8 +81,7 @@ pub fn run(args: &GenerateArgs) -> Result<(), Error> {
         source.push_str(" --regressor");
     }
     let elastic = elastic.as_ref().map(|e| (e, args.elastic.model()));
-    let regressor = args.regressor.then(RegressorOptions::default);
-    let text = summary(&robot, elastic, regressor.as_ref(), source, &args.out, args.name.as_deref(), args.max_size)?;
+    let text = summary(&robot, elastic, args.regressor, source, &args.out, args.name.as_deref(), args.max_size)?;
     eprint!("{text}");
     Ok(())
 }
@@ -226,13 +225,14 @@ pub struct Written {
     pub seconds: f64,
 }
 
-/// Checks the estimated size of `robot`'s crate against `max_mb` (MB) before anything is derived,
+/// Checks the estimated size of `robot`'s crate (with the elastic-joint functions and the
+/// identification regressors when asked) against `max_mb` (MB) before anything is derived,
 /// and prints a warning on stderr beyond [`GENERATED_SIZE_WARNING`].
 ///
 /// # Errors
 /// [`Error::TooLarge`] beyond the limit.
-pub fn check_size(robot: &Robot, max_mb: u64) -> Result<(), Error> {
-    let e = estimate(robot);
+pub fn check_size(robot: &Robot, elastic: bool, regressor: bool, max_mb: u64) -> Result<(), Error> {
+    let e = estimate(robot).with_parts(elastic, regressor);
     let mb = e.lib_rs_bytes as f64 / 1e6;
     if e.lib_rs_bytes > max_mb.saturating_mul(1_000_000) {
         return Err(Error::TooLarge {
@@ -266,14 +266,17 @@ pub fn check_size(robot: &Robot, max_mb: u64) -> Result<(), Error> {
 pub fn write_crate(
     robot: &Robot,
     elastic: Option<(&ElasticRobot, ElasticModel)>,
-    regressor: Option<&RegressorOptions>,
+    regressor: bool,
     dir: &Path,
     label: String,
     package: Option<String>,
     standalone: Option<bool>,
     max_mb: u64,
 ) -> Result<Written, Error> {
-    check_size(robot, max_mb)?;
+    check_size(robot, elastic.is_some(), regressor, max_mb)?;
+    // The base columns of the base regressors (after the size check: on a large robot this is
+    // not free either).
+    let regressor = if regressor { Some(resgen_codegen::base_regressor_options(robot)?) } else { None };
     std::fs::create_dir_all(dir).map_err(|source| Error::OutputDir { path: dir.to_path_buf(), source })?;
     let out = std::fs::canonicalize(dir).map_err(|source| Error::Resolve { path: dir.to_path_buf(), source })?;
     let runtime_path = relative(&runtime_dir()?, &out)?;
@@ -289,7 +292,7 @@ pub fn write_crate(
     let start = Instant::now();
     let krate = match (elastic, regressor) {
         (Some((e, model)), _) => resgen_codegen::generate_elastic(e, model, &options)?,
-        (None, Some(r)) => resgen_codegen::generate_regressor(robot, r, &options)?,
+        (None, Some(r)) => resgen_codegen::generate_regressor(robot, &r, &options)?,
         (None, None) => resgen_codegen::generate(robot, &options)?,
     };
     let seconds = start.elapsed().as_secs_f64();
@@ -308,7 +311,7 @@ pub fn write_crate(
 pub fn summary(
     robot: &Robot,
     elastic: Option<(&ElasticRobot, ElasticModel)>,
-    regressor: Option<&RegressorOptions>,
+    regressor: bool,
     source: String,
     out: &Path,
     name: Option<&str>,

@@ -91,8 +91,9 @@ pub fn lib_rs_with(
 }
 
 /// The identification part of a crate: the regressor derivation and, optionally, the independent
-/// columns of the base parameters (indices into the standard parameters, increasing).
-pub type Regressor<'a> = (&'a RegressorDerivation, Option<&'a [usize]>);
+/// columns of the base parameters (indices into the standard parameters, increasing) and the base
+/// parameter values.
+pub type Regressor<'a> = (&'a RegressorDerivation, Option<&'a [usize]>, Option<&'a [f64]>);
 
 /// As [`lib_rs_with`], with the identification constants and regressors (`regressor.rs`) of
 /// `regressor` after everything else.
@@ -113,8 +114,8 @@ pub fn lib_rs_full(
     if let Some((e, ed)) = elastic {
         constants.extend(elastic::constants(e, ed.model));
     }
-    if let Some((_, base)) = regressor {
-        constants.extend(regressor::constants(robot, base));
+    if let Some((_, base, values)) = regressor {
+        constants.extend(regressor::constants(robot, base, values));
     }
     let prelude = quote! {
         use nalgebra::{ArrayStorage, ComplexField, Matrix4, SMatrix, SVector};
@@ -149,7 +150,7 @@ pub fn lib_rs_full(
         ctx.w.items(elastic::observer_tokens())?;
         ctx.w.items(elastic::runtime_tokens(&mode, ed.model))?;
     }
-    if let Some((rd, base)) = regressor {
+    if let Some((rd, base, _)) = regressor {
         regressor::functions(&mut ctx, rd, base)?;
     }
     Ok(CrateSource { lib_rs: ctx.w.finish(), ops: ctx.ops })

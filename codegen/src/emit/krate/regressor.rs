@@ -16,7 +16,7 @@ use crate::model::regressor::{RegressorDerivation, parameter_names, standard_par
 
 /// The constants: `PARAMS`, `PARAM_NAMES`, `STANDARD_PARAMETERS`, and with `base` the base
 /// parameters' `BASE_PARAMS`, `BASE_COLUMNS`, `BASE_PARAM_NAMES`.
-pub(super) fn constants(robot: &Robot, base: Option<&[usize]>) -> TokenStream {
+pub(super) fn constants(robot: &Robot, base: Option<&[usize]>, base_values: Option<&[f64]>) -> TokenStream {
     let names = parameter_names(robot);
     let values: Vec<TokenStream> = standard_parameters(robot).into_iter().map(float_lit).collect();
     let p = usize_lit(names.len());
@@ -44,6 +44,14 @@ pub(super) fn constants(robot: &Robot, base: Option<&[usize]>) -> TokenStream {
             /// Names of the base parameters: the standard parameter of each column in [`BASE_COLUMNS`].
             pub const BASE_PARAM_NAMES: [&str; BASE_PARAMS] = [#(#base_names),*];
         });
+        if let Some(values) = base_values {
+            let v = values.iter().map(|&x| float_lit(x));
+            out.extend(quote! {
+                /// The robot's base parameters `π_b` (each independent standard parameter plus its
+                /// regrouped dependent ones): `τ = base_regressor(q, q̇, q̈) · π_b`.
+                pub const BASE_PARAMETERS: [f64; BASE_PARAMS] = [#(#v),*];
+            });
+        }
     }
     out
 }
