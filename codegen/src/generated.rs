@@ -170,13 +170,13 @@ pub fn generate_regressor(
     }
     let d = derive(robot, Selection::default());
     let rd = derive_regressor(robot);
-    if let (Some(cols), Some(values)) = (base, &regressor.base_values) {
-        if values.len() != cols.len() {
-            return Err(CodegenError::BaseColumns {
-                robot: robot.name().to_string(),
-                message: format!("{} base values for {} base columns", values.len(), cols.len()),
-            });
-        }
+    if let (Some(cols), Some(values)) = (base, &regressor.base_values)
+        && values.len() != cols.len()
+    {
+        return Err(CodegenError::BaseColumns {
+            robot: robot.name().to_string(),
+            message: format!("{} base values for {} base columns", values.len(), cols.len()),
+        });
     }
     let values = regressor.base_values.as_deref().filter(|_| base.is_some());
     let src = lib_rs_full(robot, &d, None, Some((&rd, base, values)), &options.source_label, Mode::Crate)?;
