@@ -33,6 +33,10 @@ pub enum Error {
     /// (the message names the file and the element; fix the file or the option).
     #[error(transparent)]
     Model(#[from] ModelError),
+    /// An identification computation failed (no moving joint, an ambiguous rank decision, a
+    /// parameter vector of the wrong size; the message says what to change).
+    #[error(transparent)]
+    Ident(#[from] resgen_runtime::ident::IdentError),
     /// The code generator failed, or a generated file could not be written.
     #[error(transparent)]
     Codegen(#[from] CodegenError),

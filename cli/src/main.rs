@@ -7,7 +7,8 @@
 //!   (see [`ondemand`]).
 //! * `resgen info ROBOT_FILE [--ops]` prints what was understood of a robot file: joints, bodies,
 //!   frames and warnings, as aligned tables (see [`commands::info`]), and with `--ops` the operation
-//!   counts of the generated functions (see [`ops`]).
+//!   counts of the generated functions (see [`ops`]); `--base-params` prints the base parameters
+//!   instead.
 //! * `resgen generate ROBOT_FILE --out DIR` writes the robot's crate (see [`commands::generate`]).
 //! * `resgen compare ROBOT_FILE` checks the generated code against the runtime on random states
 //!   and, with `--reference`, both against a reference file (see [`commands::compare`]).

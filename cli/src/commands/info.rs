@@ -2,6 +2,11 @@
 //! bodies, named frames and warnings, as aligned tables, and with `--ops` the operation counts of
 //! the generated functions ([`crate::ops`]).
 //!
+//! With `--base-params` it prints the base parameters instead ([`base_params`]), in a format
+//! other programs read: the first line is `base parameters: N` (the rigid-body inertial
+//! parameters alone, 10 per moving body), then one line `NAME = EXPRESSION` per base parameter, a
+//! blank line, and the rotor and friction parameters, the rank tolerance and the gap.
+//!
 //! Numbers are printed with 6 significant digits; `resgen eval` gives full precision. The model's
 //! warnings are part of the summary (its last table), not printed to stderr.
 
@@ -9,6 +14,7 @@ use std::fmt::Write;
 
 use clap::Args;
 use resgen_runtime::Robot;
+use resgen_runtime::ident::{BaseOptions, ParameterSet, base_parameters};
 use resgen_runtime::model::JointKind;
 use resgen_runtime::spatial::{Real, Transform, Vec3};
 
@@ -29,6 +35,11 @@ pub struct InfoArgs {
     /// Elastic joints: their drive trains and rotors are listed too.
     #[command(flatten)]
     pub elastic: ElasticArgs,
+    /// Print the base parameters instead of the summary: the identifiable combinations of the
+    /// standard inertial parameters (Gautier's numeric method on seeded random states), then which
+    /// rotor inertias and frictions are identifiable, the rank tolerance and the gap.
+    #[arg(long, conflicts_with_all = ["ops", "elastic"])]
+    pub base_params: bool,
 }
 
 /// `resgen info`: prints the summary of the robot (and the op counts with `--ops`) on stdout.
@@ -36,6 +47,11 @@ pub struct InfoArgs {
 /// # Errors
 /// When the robot cannot be loaded, or the code generator fails (`--ops`).
 pub fn run(args: &InfoArgs) -> Result<(), Error> {
+    if args.base_params {
+        // The model's warnings go to stderr: stdout is the report other programs read.
+        let robot = args.robot.load()?;
+        return print_stdout(&base_params(&robot)?);
+    }
     let robot = args.robot.load_quiet()?;
     let mut text = render(&robot);
     if let Some(e) = args.elastic.load(&robot, &args.robot.robot)? {
@@ -89,6 +105,65 @@ fn elastic(out: &mut String, robot: &ElasticRobot, model: resgen_runtime::model:
     for w in robot.warnings() {
         let _ = writeln!(out, "warning: {w}");
     }
+}
+
+/// The `--base-params` report (see the [module docs](self)).
+///
+/// # Errors
+/// When the robot has no moving joint or the rank decision is ambiguous.
+pub fn base_params(robot: &Robot) -> Result<String, Error> {
+    let options = BaseOptions::default();
+    let inertial = base_parameters(robot, ParameterSet::Inertial, &options)?;
+    let full = base_parameters(robot, ParameterSet::All, &options)?;
+    let layout = inertial.layout();
+    let mut out = format!("base parameters: {}\n", inertial.count());
+    for (name, expression) in inertial.names().iter().zip(inertial.expressions()) {
+        let _ = writeln!(out, "{name} = {expression}");
+    }
+    // The drives: separately identifiable, regrouped onto an inertial base parameter, or without
+    // effect. The inertial columns kept are the same in both analyses (they come first in π).
+    let drive = layout.drive_range();
+    let kept: Vec<String> = full.independent().iter().filter(|c| drive.contains(c)).map(|&c| layout.name(c)).collect();
+    let _ = writeln!(
+        out,
+        "\ndrive parameters: {} (rotor inertia IA, viscous FV and Coulomb FS friction identifiable separately; {} with the inertial ones)",
+        if kept.is_empty() { "none".to_string() } else { kept.join(" ") },
+        full.count()
+    );
+    for c in drive.clone().filter(|c| full.dependent().contains(c)) {
+        let onto = full.regrouped_onto(c).unwrap_or_default();
+        if onto.is_empty() {
+            let _ = writeln!(out, "{}: no effect on the torques", layout.name(c));
+            continue;
+        }
+        let parts: Vec<String> = onto
+            .iter()
+            .map(|&(a, v)| {
+                let verb = if v < 0.0 { "subtracts" } else { "adds" };
+                format!("{} ({verb} {})", full.names()[a], full.term(c, v))
+            })
+            .collect();
+        let _ = writeln!(out, "{}: not identifiable separately; regrouped onto {}", layout.name(c), parts.join(", "));
+    }
+    for (what, b) in [("inertial parameters", &inertial), ("with the drives", &full)] {
+        let _ = writeln!(
+            out,
+            "rank tolerance ({what}): {} relative to the largest column norm (max(rows, columns)·ε; {} rows: {} random states × {} joints; {} columns)",
+            num(b.tolerance()),
+            b.rows(),
+            b.states(),
+            robot.dof(),
+            b.columns().len()
+        );
+        let _ = writeln!(
+            out,
+            "rank gap ({what}): smallest kept |R_ii| {}, largest dropped {} (ratio {})",
+            num(b.smallest_kept()),
+            num(b.largest_dropped()),
+            num(b.rank_gap())
+        );
+    }
+    Ok(out)
 }
 
 /// Renders the summary of `robot`.

@@ -161,6 +161,19 @@ impl BaseParameters {
         &self.k
     }
 
+    /// Where the dependent standard parameter `c` (an index into `π`) went: each base parameter
+    /// (index into [`names`](Self::names)) that contains it, with its coefficient. Empty for a
+    /// parameter with no effect on the torques, `None` when `c` is not a dependent column.
+    pub fn regrouped_onto(&self, c: usize) -> Option<Vec<(usize, Real)>> {
+        let j = self.dependent.iter().position(|&d| d == c)?;
+        Some((0..self.count()).filter(|&a| self.k[(a, j)] != 0.0).map(|a| (a, self.k[(a, j)])).collect())
+    }
+
+    /// `coefficient·NAME` as a term of an expression: `NAME`, `0.25*NAME`; the sign is the caller's.
+    pub fn term(&self, c: usize, coefficient_value: Real) -> String {
+        term(&self.layout, c, coefficient_value)
+    }
+
     /// Names of the base parameters: the independent parameter's name, with `R` before the joint
     /// number when others are regrouped onto it (`ZZR1`), as in Gautier & Khalil 1990.
     pub fn names(&self) -> &[String] {
@@ -440,17 +453,18 @@ fn describe(
             if v == 0.0 {
                 continue;
             }
-            let mag = coefficient(v.abs());
-            let sign = if v < 0.0 { " - " } else { " + " };
-            if mag == "1" {
-                e.push_str(&format!("{sign}{}", layout.name(dc)));
-            } else {
-                e.push_str(&format!("{sign}{mag}*{}", layout.name(dc)));
-            }
+            e.push_str(if v < 0.0 { " - " } else { " + " });
+            e.push_str(&term(layout, dc, v));
         }
         expressions.push(e);
     }
     (names, expressions)
+}
+
+/// `|v|·NAME` of parameter `c`: `NAME` when `|v|` prints as 1, else `0.25*NAME`.
+fn term(layout: &ParameterLayout, c: usize, v: Real) -> String {
+    let mag = coefficient(v.abs());
+    if mag == "1" { layout.name(c) } else { format!("{mag}*{}", layout.name(c)) }
 }
 
 /// A coefficient rounded to 12 significant digits and printed in the shortest form that reads
