@@ -88,7 +88,8 @@ pub enum ParameterSet {
 pub struct BaseOptions {
     /// Seed of the random states.
     pub seed: u64,
-    /// Number of random states (`None`: `max(⌈5c/n⌉, 50)` for `c` analysed columns).
+    /// Number of random states (`None`: `max(⌈5c/n⌉, 50)` for `c` analysed columns); `n` times it
+    /// must be at least `c`.
     pub states: Option<usize>,
 }
 
@@ -317,8 +318,9 @@ impl Basis {
 /// The base parameters of `robot`'s parameter set `set` (see the [module docs](self)).
 ///
 /// # Errors
-/// When the robot has no joint, the regressor is not finite at a sampled state, or the rank
-/// decision is ambiguous ([`IdentError::AmbiguousRank`]).
+/// When the robot has no joint, too few states are asked for ([`IdentError::TooFewStates`]), the
+/// regressor is not finite at a sampled state, or the rank decision is ambiguous
+/// ([`IdentError::AmbiguousRank`]).
 pub fn base_parameters(robot: &Robot, set: ParameterSet, options: &BaseOptions) -> Result<BaseParameters, IdentError> {
     let n = robot.dof();
     if n == 0 {
@@ -330,8 +332,11 @@ pub fn base_parameters(robot: &Robot, set: ParameterSet, options: &BaseOptions) 
         ParameterSet::All => 0..layout.len(),
     };
     let c = columns.len();
-    let states = options.states.unwrap_or_else(|| (5 * c).div_ceil(n).max(50)).max(1);
+    let states = options.states.unwrap_or_else(|| (5 * c).div_ceil(n).max(50));
     let rows = n * states;
+    if rows < c {
+        return Err(IdentError::TooFewStates { robot: robot.name().to_string(), states, rows, columns: c });
+    }
     let w = stacked_regressor(robot, columns.clone(), states, options.seed)?;
 
     let norms: Vec<Real> = (0..c).map(|k| w.column(k).norm()).collect();

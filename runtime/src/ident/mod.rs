@@ -84,6 +84,21 @@ pub enum IdentError {
         /// The robot's name.
         robot: String,
     },
+    /// The stacked regressor has fewer rows than the analysed columns, so it cannot show their rank.
+    #[error(
+        "{states} random states of {robot} give {rows} rows for {columns} parameters; the rank needs at least as many \
+         rows as parameters: sample more states (or leave their number to the default)"
+    )]
+    TooFewStates {
+        /// The robot's name.
+        robot: String,
+        /// The states asked for.
+        states: usize,
+        /// Rows of the stacked regressor (`n ·` states).
+        rows: usize,
+        /// Columns analysed.
+        columns: usize,
+    },
     /// The rank decision is not clear-cut: the column-by-column selection and the singular values
     /// of the stacked regressor disagree on the number of independent columns.
     #[error(

@@ -334,10 +334,15 @@ fn the_equivalent_standard_set_has_the_same_dynamics() {
 }
 
 #[test]
-fn a_robot_without_joints_has_nothing_to_identify() {
+fn bad_requests_are_refused() {
     let mut b = RobotBuilder::new("rock", "<test>");
     b.link(LinkSpec::new("base", Inertia::zero()));
     let robot = b.build().unwrap();
     let e = base_parameters(&robot, ParameterSet::Inertial, &BaseOptions::default()).unwrap_err();
     assert!(matches!(e, IdentError::NoJoints { .. }), "{e}");
+    // Fewer rows than parameters cannot show the rank: refused, with the numbers.
+    let puma = robot_file("puma560.toml", &[]);
+    let e = base_parameters(&puma, ParameterSet::Inertial, &BaseOptions { seed: 1, states: Some(9) }).unwrap_err();
+    assert!(matches!(e, IdentError::TooFewStates { rows: 54, columns: 60, .. }), "{e}");
+    assert!(e.to_string().contains("54 rows for 60 parameters"), "{e}");
 }
