@@ -88,7 +88,8 @@ pub enum ParameterSet {
 pub struct BaseOptions {
     /// Seed of the random states.
     pub seed: u64,
-    /// Number of random states (`None`: `max(⌈5c/n⌉, 50)` for `c` analysed columns).
+    /// Number of random states (`None`: `max(⌈5c/n⌉, 50)` for `c` analysed columns); `n` times it
+    /// must be at least `c`.
     pub states: Option<usize>,
 }
 
@@ -159,6 +160,19 @@ impl BaseParameters {
     /// effect on the torques.
     pub fn k(&self) -> &DMatrix<Real> {
         &self.k
+    }
+
+    /// Where the dependent standard parameter `c` (an index into `π`) went: each base parameter
+    /// (index into [`names`](Self::names)) that contains it, with its coefficient. Empty for a
+    /// parameter with no effect on the torques, `None` when `c` is not a dependent column.
+    pub fn regrouped_onto(&self, c: usize) -> Option<Vec<(usize, Real)>> {
+        let j = self.dependent.iter().position(|&d| d == c)?;
+        Some((0..self.count()).filter(|&a| self.k[(a, j)] != 0.0).map(|a| (a, self.k[(a, j)])).collect())
+    }
+
+    /// `coefficient·NAME` as a term of an expression: `NAME`, `0.25*NAME`; the sign is the caller's.
+    pub fn term(&self, c: usize, coefficient_value: Real) -> String {
+        term(&self.layout, c, coefficient_value)
     }
 
     /// Names of the base parameters: the independent parameter's name, with `R` before the joint
@@ -304,8 +318,9 @@ impl Basis {
 /// The base parameters of `robot`'s parameter set `set` (see the [module docs](self)).
 ///
 /// # Errors
-/// When the robot has no joint, the regressor is not finite at a sampled state, or the rank
-/// decision is ambiguous ([`IdentError::AmbiguousRank`]).
+/// When the robot has no joint, too few states are asked for ([`IdentError::TooFewStates`]), the
+/// regressor is not finite at a sampled state, or the rank decision is ambiguous
+/// ([`IdentError::AmbiguousRank`]).
 pub fn base_parameters(robot: &Robot, set: ParameterSet, options: &BaseOptions) -> Result<BaseParameters, IdentError> {
     let n = robot.dof();
     if n == 0 {
@@ -317,8 +332,11 @@ pub fn base_parameters(robot: &Robot, set: ParameterSet, options: &BaseOptions) 
         ParameterSet::All => 0..layout.len(),
     };
     let c = columns.len();
-    let states = options.states.unwrap_or_else(|| (5 * c).div_ceil(n).max(50)).max(1);
+    let states = options.states.unwrap_or_else(|| (5 * c).div_ceil(n).max(50));
     let rows = n * states;
+    if rows < c {
+        return Err(IdentError::TooFewStates { robot: robot.name().to_string(), states, rows, columns: c });
+    }
     let w = stacked_regressor(robot, columns.clone(), states, options.seed)?;
 
     let norms: Vec<Real> = (0..c).map(|k| w.column(k).norm()).collect();
@@ -440,17 +458,18 @@ fn describe(
             if v == 0.0 {
                 continue;
             }
-            let mag = coefficient(v.abs());
-            let sign = if v < 0.0 { " - " } else { " + " };
-            if mag == "1" {
-                e.push_str(&format!("{sign}{}", layout.name(dc)));
-            } else {
-                e.push_str(&format!("{sign}{mag}*{}", layout.name(dc)));
-            }
+            e.push_str(if v < 0.0 { " - " } else { " + " });
+            e.push_str(&term(layout, dc, v));
         }
         expressions.push(e);
     }
     (names, expressions)
+}
+
+/// `|v|·NAME` of parameter `c`: `NAME` when `|v|` prints as 1, else `0.25*NAME`.
+fn term(layout: &ParameterLayout, c: usize, v: Real) -> String {
+    let mag = coefficient(v.abs());
+    if mag == "1" { layout.name(c) } else { format!("{mag}*{}", layout.name(c)) }
 }
 
 /// A coefficient rounded to 12 significant digits and printed in the shortest form that reads
