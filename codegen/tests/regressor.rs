@@ -197,3 +197,17 @@ fn the_size_estimate_covers_the_regressor_and_elastic_parts() {
     let with = generate_elastic(&elastic, model, &options).unwrap().lib_rs.len() as f64;
     assert!(e.with_parts(true, false).lib_rs_bytes as f64 / e.lib_rs_bytes as f64 >= with / plain);
 }
+
+#[test]
+fn the_generator_lays_out_the_parameters_as_the_runtime_does() {
+    use resgen_runtime::ident::{ParameterLayout, standard_parameters as runtime_parameters};
+    for robot in robots() {
+        let layout = ParameterLayout::new(&robot);
+        assert_eq!(parameter_count(&robot), layout.len(), "{}", robot.name());
+        assert_eq!(parameter_names(&robot), layout.names(), "{}", robot.name());
+        let (a, b) = (standard_parameters(&robot), runtime_parameters(&robot));
+        for (k, (x, y)) in a.iter().zip(b.iter()).enumerate() {
+            assert!((x - y).abs() <= 1e-15 * (1.0 + y.abs()), "{}: {} = {x} vs {y}", robot.name(), layout.name(k));
+        }
+    }
+}
