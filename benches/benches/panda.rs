@@ -10,11 +10,12 @@
 //! per call. After the run a markdown table (generated ns, runtime ns, ratio) is printed from
 //! criterion's estimates.
 
-use std::hint::black_box;
-use std::path::PathBuf;
-use std::time::{Duration, Instant};
+mod common;
 
-use criterion::{BenchmarkGroup, BenchmarkId, Criterion, measurement::WallTime};
+use std::time::Duration;
+
+use common::{bench, output_directory};
+use criterion::Criterion;
 use nalgebra::{DMatrix, DVector};
 use resgen_benches::{STATE_SEED, panda_robot, random_states};
 use resgen_runtime::Dynamics;
@@ -35,26 +36,6 @@ struct State {
     q: [f64; 7],
     qd: [f64; 7],
     qdd: [f64; 7],
-}
-
-/// Times `f` per call, cycling through `states`.
-fn bench<T>(
-    group: &mut BenchmarkGroup<'_, WallTime>,
-    side: &str,
-    name: &str,
-    states: &[State],
-    mut f: impl FnMut(&State) -> T,
-) {
-    group.bench_function(BenchmarkId::new(side, name), |b| {
-        b.iter_custom(|iters| {
-            let start = Instant::now();
-            for i in 0..iters {
-                let s = &states[i as usize & (STATES - 1)];
-                black_box(f(black_box(s)));
-            }
-            start.elapsed()
-        })
-    });
 }
 
 /// Rows of the summary table: label, generated benchmark, runtime benchmark.
@@ -164,43 +145,6 @@ fn check_agreement(robot: &resgen_runtime::Robot, states: &[State]) {
     }
 }
 
-/// Criterion's output directory, resolved as criterion does by default (`$CRITERION_HOME`, else
-/// `$CARGO_TARGET_DIR/criterion`, else the workspace's `target/criterion`).
-fn output_directory() -> PathBuf {
-    if let Some(home) = std::env::var_os("CRITERION_HOME") {
-        return PathBuf::from(home);
-    }
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| resgen_benches::workspace_root().join("target"));
-    target.join("criterion")
-}
-
-/// Criterion's per-call estimate (slope of the linear sampling, else the mean) of one benchmark.
-fn estimate(dir: &std::path::Path, side: &str, name: &str) -> Option<f64> {
-    // Criterion turns characters that are not allowed in paths (such as ':') into '_'.
-    let name: String =
-        name.chars().map(|c| if c.is_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect();
-    let path = dir.join(GROUP).join(side).join(name).join("new").join("estimates.json");
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()?;
-    v["slope"]["point_estimate"].as_f64().or_else(|| v["mean"]["point_estimate"].as_f64())
-}
-
-fn print_summary(dir: &std::path::Path) {
-    let ns = |side: &str, name: &str| estimate(dir, side, name);
-    let fmt = |x: Option<f64>| x.map_or("–".to_string(), |v| format!("{v:.1}"));
-    println!("\n| function | generated (ns) | runtime (ns) | runtime / generated |");
-    println!("|---|---:|---:|---:|");
-    for (label, gen_name, rt_name) in &ROWS {
-        let (g, r) = (ns("generated", gen_name), ns("runtime", rt_name));
-        let ratio = match (g, r) {
-            (Some(g), Some(r)) => format!("{:.1}×", r / g),
-            _ => "–".into(),
-        };
-        println!("| {label}: `{gen_name}` vs `{rt_name}` | {} | {} | {ratio} |", fmt(g), fmt(r));
-    }
-}
-
 fn main() {
     let dir = output_directory();
     let mut c = Criterion::default()
@@ -210,5 +154,5 @@ fn main() {
         .configure_from_args();
     benches(&mut c);
     c.final_summary();
-    print_summary(&dir);
+    common::print_summary(&dir, GROUP, &ROWS);
 }

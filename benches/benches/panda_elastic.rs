@@ -11,11 +11,12 @@
 //! After the run a markdown table (generated ns, runtime ns, ratio) is printed from criterion's
 //! estimates.
 
-use std::hint::black_box;
-use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+mod common;
 
-use criterion::{BenchmarkGroup, BenchmarkId, Criterion, measurement::WallTime};
+use std::time::Duration;
+
+use common::{bench, output_directory};
+use criterion::{BenchmarkGroup, Criterion, measurement::WallTime};
 use nalgebra::{DMatrix, DVector};
 use resgen_benches::{STATE_SEED, panda_elastic_robot, random_states};
 use resgen_panda_elastic as gen_el;
@@ -40,26 +41,6 @@ struct State {
     thetad: [f64; 7],
     tau_m: [f64; 7],
     tau_j: [f64; 7],
-}
-
-/// Times `f` per call, cycling through `states`.
-fn bench<T>(
-    group: &mut BenchmarkGroup<'_, WallTime>,
-    side: &str,
-    name: &str,
-    states: &[State],
-    mut f: impl FnMut(&State) -> T,
-) {
-    group.bench_function(BenchmarkId::new(side, name), |b| {
-        b.iter_custom(|iters| {
-            let start = Instant::now();
-            for i in 0..iters {
-                let s = &states[i as usize & (STATES - 1)];
-                black_box(f(black_box(s)));
-            }
-            start.elapsed()
-        })
-    });
 }
 
 /// Rows of the summary table: label, generated benchmark, runtime benchmark.
@@ -208,26 +189,6 @@ fn check_agreement(robot: &resgen_runtime::model::elastic::ElasticRobot, states:
     }
 }
 
-/// Criterion's output directory, resolved as criterion does by default.
-fn output_directory() -> PathBuf {
-    if let Some(home) = std::env::var_os("CRITERION_HOME") {
-        return PathBuf::from(home);
-    }
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| resgen_benches::workspace_root().join("target"));
-    target.join("criterion")
-}
-
-/// Criterion's per-call estimate (slope of the linear sampling, else the mean) of one benchmark.
-fn estimate(dir: &Path, side: &str, name: &str) -> Option<f64> {
-    // Criterion turns the characters that paths cannot hold into '_' (spaces stay).
-    let name: String = name.chars().map(|c| if r#"?"/\*<>:|^"#.contains(c) { '_' } else { c }).collect();
-    let path = dir.join(GROUP).join(side).join(name).join("new").join("estimates.json");
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()?;
-    v["slope"]["point_estimate"].as_f64().or_else(|| v["mean"]["point_estimate"].as_f64())
-}
-
 fn main() {
     let dir = output_directory();
     let mut c = Criterion::default()
@@ -237,15 +198,5 @@ fn main() {
         .configure_from_args();
     benches(&mut c);
     c.final_summary();
-    let fmt = |x: Option<f64>| x.map_or("–".to_string(), |v| format!("{v:.1}"));
-    println!("\n| function | generated (ns) | runtime (ns) | runtime / generated |");
-    println!("|---|---:|---:|---:|");
-    for (label, gen_name, rt_name) in &ROWS {
-        let (g, r) = (estimate(&dir, "generated", gen_name), estimate(&dir, "runtime", rt_name));
-        let ratio = match (g, r) {
-            (Some(g), Some(r)) => format!("{:.1}×", r / g),
-            _ => "–".into(),
-        };
-        println!("| {label}: `{gen_name}` vs `{rt_name}` | {} | {} | {ratio} |", fmt(g), fmt(r));
-    }
+    common::print_summary(&dir, GROUP, &ROWS);
 }

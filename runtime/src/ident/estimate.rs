@@ -85,6 +85,7 @@
 use nalgebra::{DMatrix, DVector, QR, SVD};
 
 use super::friction::FrictionParameters;
+use super::regressor::sign;
 use crate::spatial::Real;
 
 /// How the rows are weighted in eq. (18).
@@ -466,17 +467,6 @@ pub fn identify_one_step(
         })
         .collect();
     Ok(Identification { method: Method::OneStep, estimate, base_parameters: p, friction })
-}
-
-/// `sgn(x)` with `sgn(0) = 0`.
-fn sign(x: Real) -> Real {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
 }
 
 fn check_velocities(qd: &DMatrix<Real>, rows: usize, n: usize) -> Result<(), EstimateError> {

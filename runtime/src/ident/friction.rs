@@ -68,6 +68,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix2, SVD, Vector2};
 
+use super::regressor::sign;
 use crate::spatial::Real;
 
 /// The joint log of the constant-velocity runs: `N` samples of `n` joints, one row per sample.
@@ -311,17 +312,6 @@ pub enum FrictionError {
         /// The common absolute speed.
         speed: Real,
     },
-}
-
-/// `sgn(x)` with `sgn(0) = 0`.
-fn sign(x: Real) -> Real {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
 }
 
 /// Friction of every joint of the log (see the [module docs](self) for the method: seed 002,
