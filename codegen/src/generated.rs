@@ -129,8 +129,8 @@ pub struct RegressorOptions {
 
 /// As [`generate`], with the identification part ([`crate::model::regressor`]) after the rest: the
 /// constants `PARAMS`, `PARAM_NAMES`, `STANDARD_PARAMETERS` and the closed-form regressors
-/// `regressor` (`τ = Y π`, rigid dynamics plus `IA q̈ + FV q̇ + FS sign(q̇)`), `momentum_regressor`
-/// (`p = (M + diag IA) q̇ = Y_p π`) and `beta_regressor` (`β = g − Sᵀq̇ = Y_β π`), and with
+/// `regressor` (`τ = Y π`, rigid dynamics with the rotor inertias plus `FV q̇ + FS sign(q̇)`), `momentum_regressor`
+/// (`p = M q̇ = Y_p π`) and `beta_regressor` (`β = g − Sᵀq̇ = Y_β π`), and with
 /// [`RegressorOptions::base_columns`] the base regressors.
 ///
 /// ```

@@ -88,8 +88,8 @@ fn close(a: &[f64], b: &[f64], what: &str) {
 }
 
 /// `Y π`, `Y_p π`, `Y_β π` of the derivation `d` (of a robot with `params`'s geometry) against the
-/// runtime on `params`: `rnea + IA q̈ + FV q̇ + FS sign(q̇)`, and `RuntimeDynamics`'s `p = M q̇` (plus
-/// `IA q̇`) and `β`.
+/// runtime on `params`: `rnea + FV q̇ + FS sign(q̇)` (RNEA with the rotor inertias `IA`), and
+/// `RuntimeDynamics`'s `p = M q̇` (`M` holding `diag IA`) and `β`.
 fn check(d: &RegressorDerivation, params: &Robot, name: &str) {
     let n = d.n;
     let pi = standard_parameters(params);
@@ -107,16 +107,11 @@ fn check(d: &RegressorDerivation, params: &Robot, name: &str) {
         let ev = |e: &[resgen_codegen::ir::ExprId]| d.graph.eval(e, &x);
         let mut tau = rnea::rnea(params, &mut data, &q, &qd, &qdd).unwrap().clone();
         for (i, j) in params.joints().iter().enumerate() {
-            tau[i] += j.drive.rotor_inertia * qdd[i]
-                + j.drive.viscous_friction * qd[i]
-                + j.drive.coulomb_friction * sign(qd[i]);
+            tau[i] += j.drive.viscous_friction * qd[i] + j.drive.coulomb_friction * sign(qd[i]);
         }
         close(&times(&ev(&d.regressor), &pi), tau.as_slice(), &format!("{name} Y π"));
         let (mut p, mut beta) = (DVector::zeros(n), DVector::zeros(n));
         dynamics.residual_terms(&q, &qd, &mut p, &mut beta).unwrap();
-        for (i, j) in params.joints().iter().enumerate() {
-            p[i] += j.drive.rotor_inertia * qd[i];
-        }
         close(&times(&ev(&d.momentum_regressor), &pi), p.as_slice(), &format!("{name} Y_p π"));
         close(&times(&ev(&d.beta_regressor), &pi), beta.as_slice(), &format!("{name} Y_β π"));
         // The drive columns of Y_β and the friction columns of Y_p vanish.

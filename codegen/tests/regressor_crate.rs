@@ -228,12 +228,10 @@ fn a_generated_crate_with_the_regressors_builds_and_agrees_with_the_runtime() {
         let ypb = DMatrix::from_row_slice(n, b, &v[&format!("Ypb{s}")]);
         let ybetab = DMatrix::from_row_slice(n, b, &v[&format!("Ybetab{s}")]);
         let mut tau = rnea::rnea(&robot, &mut data, q, qd, qdd).unwrap().clone();
-        let mut p = crba::mass_matrix(&robot, &mut data, q).unwrap().clone() * DVector::from_column_slice(qd);
+        // RNEA and CRBA include the rotor inertias IA; the friction is added here.
+        let p = crba::mass_matrix(&robot, &mut data, q).unwrap().clone() * DVector::from_column_slice(qd);
         for (i, j) in robot.joints().iter().enumerate() {
-            tau[i] += j.drive.rotor_inertia * qdd[i]
-                + j.drive.viscous_friction * qd[i]
-                + j.drive.coulomb_friction * sign(qd[i]);
-            p[i] += j.drive.rotor_inertia * qd[i];
+            tau[i] += j.drive.viscous_friction * qd[i] + j.drive.coulomb_friction * sign(qd[i]);
         }
         let mut beta = DVector::zeros(n);
         dynamics.beta(q, qd, &mut beta).unwrap();

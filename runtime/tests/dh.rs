@@ -200,9 +200,10 @@ mass = 1.0
     let j = &robot.joints()[0];
     let l = j.limits.expect("limits");
     assert_eq!((l.lower, l.upper), (-1.0, 2.0));
+    // The rotor inertia is rotor-side: reflected on the joint through the gear, IA = 0.01 · 100².
     assert_eq!(
         (j.drive.viscous_friction, j.drive.coulomb_friction, j.drive.rotor_inertia, j.drive.gear_ratio),
-        (0.5, 0.2, 0.01, 100.0)
+        (0.5, 0.2, 0.01 * 100.0 * 100.0, 100.0)
     );
     let tool = robot.frame_index("tool").expect("tool frame");
     assert_eq!(robot.frames()[tool].body, Some(1));

@@ -8,8 +8,9 @@ use super::sym::{self, SInertia, SMotion, STransform};
 use crate::ir::{ExprId, Graph, VarId};
 use crate::passes::diff::gradient;
 
-/// The kinetic energy `T = ½ Σ_i v_iᵀ I_i v_i` (Siciliano et al. 2009, ch. 7, in spatial form)
-/// with the symbolic body velocities `v_i = ^iX_p v_p + S_i q̇_i` built outward from the base.
+/// The kinetic energy `T = ½ Σ_i v_iᵀ I_i v_i + ½ Σ_i IA_i q̇_i²` (Siciliano et al. 2009, ch. 7,
+/// in spatial form, and the rotor inertias reflected on the joints, openSYMORO's `IA`) with the
+/// symbolic body velocities `v_i = ^iX_p v_p + S_i q̇_i` built outward from the base.
 pub(super) fn kinetic_energy(
     g: &mut Graph,
     robot: &Robot,
@@ -36,6 +37,11 @@ pub(super) fn kinetic_energy(
         let iv = sym::inertia_mul(g, &inertias[i], &vi);
         t_terms.push(sym::motion_dot(g, &vi, &iv));
         v.push(vi);
+        let ia = robot.joints()[i].drive.rotor_inertia;
+        if ia != 0.0 {
+            let (c, sq) = (g.constant(ia), g.mul(qd_e[i], qd_e[i]));
+            t_terms.push(g.mul(c, sq));
+        }
     }
     let twice_t = g.sum(t_terms);
     let half = g.constant(0.5);

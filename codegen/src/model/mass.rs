@@ -1,5 +1,6 @@
-//! The joint-space inertia matrix `M(q) = Σ_i J_iᵀ I_i J_i` from body-frame spatial Jacobians
-//! (Siciliano et al. 2009, eq. 7.32 in spatial form).
+//! The joint-space inertia matrix `M(q) = Σ_i J_iᵀ I_i J_i + diag(IA)` from body-frame spatial
+//! Jacobians (Siciliano et al. 2009, eq. 7.32 in spatial form) and the rotor inertias reflected on
+//! the joints (openSYMORO's `IA`; Khalil & Dombre 2002, ch. 9).
 
 use resgen_runtime::Robot;
 use resgen_runtime::model::JointKind;
@@ -51,6 +52,12 @@ pub(super) fn mass_matrix(
     let n = robot.dof();
     let body_jac = body_jacobians(g, robot, parent_x_body, subspaces);
     let mut m_terms: Vec<Vec<ExprId>> = vec![Vec::new(); n * n];
+    for (i, joint) in robot.joints().iter().enumerate() {
+        if joint.drive.rotor_inertia != 0.0 {
+            let ia = g.constant(joint.drive.rotor_inertia);
+            m_terms[i * n + i].push(ia);
+        }
+    }
     for i in 0..n {
         let forces: Vec<SMotion> = body_jac[i].iter().map(|(_, s)| sym::inertia_mul(g, &inertias[i], s)).collect();
         for (a, (ja, sa)) in body_jac[i].iter().enumerate() {

@@ -98,9 +98,9 @@ pub struct RegressorDerivation {
     pub qdd: Vec<VarId>,
     /// `sign(q̇_i)` (an input: the Coulomb columns).
     pub qd_sign: Vec<VarId>,
-    /// `Y(q, q̇, q̈, sign q̇)`: `τ = M q̈ + S q̇ + g + IA q̈ + FV q̇ + FS sign(q̇) = Y π`.
+    /// `Y(q, q̇, q̈, sign q̇)`: `τ = M q̈ + S q̇ + g + FV q̇ + FS sign(q̇) = Y π`.
     pub regressor: Vec<ExprId>,
-    /// `Y_p(q, q̇)`: `p = (M + diag IA) q̇ = Y_p π`.
+    /// `Y_p(q, q̇)`: `p = M q̇ = Y_p π`.
     pub momentum_regressor: Vec<ExprId>,
     /// `Y_β(q, q̇)`: `β = g − Sᵀ q̇ = Y_β π` (zero drive columns).
     pub beta_regressor: Vec<ExprId>,

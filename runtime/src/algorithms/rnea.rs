@@ -4,7 +4,9 @@
 //! `v_i = iXp v_p + S_i q̇_i`, `a_i = iXp a_p + S_i q̈_i + v_i × S_i q̇_i`,
 //! `f_i = I_i a_i + v_i ×* I_i v_i − f_i^ext`; backward pass: `τ_i = S_iᵀ f_i`,
 //! `f_p += pX*_i f_i`. Gravity enters as a fictitious base acceleration `a_0 = −g`.
-//! The result is `τ = M(q) q̈ + C(q, q̇) q̇ + g(q) − Σ_i J_iᵀ f_i^ext`.
+//! The rotor inertia reflected on each joint (`IA`, [`Drive::rotor_inertia`](crate::model::Drive))
+//! adds `IA_i q̈_i` (Khalil & Dombre 2002, ch. 9, as openSYMORO's inverse dynamic model).
+//! The result is `τ = M(q) q̈ + C(q, q̇) q̇ + g(q) − Σ_i J_iᵀ f_i^ext` with `M` including `diag(IA)`.
 
 use nalgebra::DVector;
 
@@ -100,6 +102,9 @@ pub fn rnea_with_external<'d>(
     }
     let mut tau = std::mem::replace(&mut data.tau, DVector::zeros(0));
     backward_pass(robot, data, &mut tau);
+    for (i, joint) in robot.joints().iter().enumerate() {
+        tau[i] += joint.drive.rotor_inertia * qdd[i];
+    }
     data.tau = tau;
     Ok(&data.tau)
 }

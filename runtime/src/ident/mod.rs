@@ -21,10 +21,11 @@
 //! With them the inverse dynamics is linear (Atkeson, An & Hollerbach, "Estimation of inertial
 //! parameters of manipulator loads and links", IJRR 5(3), 1986; Khalil & Dombre 2002, ch. 12):
 //!
-//! `τ = Y(q, q̇, q̈) π = RNEA(q, q̇, q̈) (gravity included) + IA q̈ + FV q̇ + FS sign(q̇)`,
+//! `τ = Y(q, q̇, q̈) π = RNEA(q, q̇, q̈) + FV q̇ + FS sign(q̇)` (RNEA with gravity and with the
+//! rotor inertias, `M(q)` holding `diag IA`, [`crate::algorithms::rnea`]),
 //!
-//! and so are the momentum observer's terms, `p = (M(q) + diag IA) q̇ = Y_p(q, q̇) π` and
-//! `β + τ_f = g(q) − Sᵀ(q, q̇) q̇ + FV q̇ + FS sign(q̇) = Y_β(q, q̇) π` ([`regressor`]).
+//! and so are the momentum observer's terms, `p = M(q) q̇ = Y_p(q, q̇) π` and
+//! `β = g(q) − Sᵀ(q, q̇) q̇ = Y_β(q, q̇) π` (the friction `FV q̇ + FS sign(q̇)` is `Y`'s own columns) ([`regressor`]).
 //! Not every entry of `π` is identifiable from joint torques: [`base`] finds the base parameters,
 //! the independent linear combinations (Gautier's numeric method).
 //!

@@ -1,4 +1,4 @@
-//! The numeric regressors: `τ = Y(q, q̇, q̈) π`, `p = Y_p(q, q̇) π` and `β + τ_f = Y_β(q, q̇) π`,
+//! The numeric regressors: `τ = Y(q, q̇, q̈) π`, `p = Y_p(q, q̇) π` and `β = Y_β(q, q̇) π`,
 //! each `n × P` ([`ParameterLayout`]), by one Newton–Euler pass on preallocated
 //! [`RegressorData`].
 //!
@@ -45,13 +45,13 @@
 //!
 //! so `Y_β`'s block `S_iᵀ iX*_j G(a^g_j) − (v_i × S_i)ᵀ iX*_j B(v_j)`.
 //!
-//! **Drive columns (a choice).** `Y_p`'s `IA` columns are `q̇_i` (the rotor's momentum, so
-//! `Y_p π = (M + diag IA) q̇`, consistent with `IA q̈` in `τ`), its friction columns zero. `Y_β`'s
-//! friction columns are `q̇_i` and `sign(q̇_i)` and its `IA` columns zero, so `Y_β π = β + τ_f` is
-//! the model term the momentum observer integrates (`ṙ`'s `β + τ_f`): along any motion
-//! `d/dt (Y_p π) = Y π − Y_β π`, and the residual `r = K (Y_p π − ∫ (τ_m − Y_β π + r))` is linear
-//! in `π` (so base parameters suffice to run it). The observer's smoothed Coulomb model
-//! (`tanh(q̇/ε)`) is not the regressor's `sign`.
+//! **Drive columns (a choice).** `Y_p`'s `IA` columns are `q̇_i` (the rotor's momentum: `M` holds `diag IA`, so
+//! `Y_p π = M q̇`, consistent with `IA q̈` in `τ`), its friction columns zero. `Y_β`'s drive
+//! columns are zero, so `Y_β π = β` (as the generated `beta_regressor`); the friction is the
+//! separate term `τ_f = FV q̇ + FS sign(q̇)` (`Y`'s friction columns). Along any motion
+//! `d/dt (Y_p π) = Y π − Y_β π − τ_f`, and the momentum residual
+//! `r = K (Y_p π − ∫ (τ_m − Y_β π − τ_f + r))` is linear in `π` (so base parameters suffice to
+//! run it). The observer's smoothed Coulomb model (`tanh(q̇/ε)`) is not the regressor's `sign`.
 //!
 //! # Example
 //!
@@ -67,11 +67,12 @@
 //! let tau = y * standard_parameters(&robot);
 //!
 //! let mut data = Data::new(&robot);
+//! // RNEA includes the rotor inertias (IA q̈); the friction is added here.
 //! let rigid = rnea::rnea(&robot, &mut data, &q, &qd, &qdd).unwrap().clone();
 //! for (i, j) in robot.joints().iter().enumerate() {
 //!     let d = &j.drive;
 //!     let sign = if qd[i] > 0.0 { 1.0 } else if qd[i] < 0.0 { -1.0 } else { 0.0 };
-//!     let want = rigid[i] + d.rotor_inertia * qdd[i] + d.viscous_friction * qd[i] + d.coulomb_friction * sign;
+//!     let want = rigid[i] + d.viscous_friction * qd[i] + d.coulomb_friction * sign;
 //!     assert!((tau[i] - want).abs() < 1e-10 * (1.0 + want.abs()));
 //! }
 //! ```
@@ -206,7 +207,7 @@ fn check_state(robot: &Robot, data: &RegressorData, slices: &[(&'static str, &[R
     Ok(())
 }
 
-/// The regressor `Y(q, q̇, q̈)` (`n × P`) with `Y π = τ = RNEA(q, q̇, q̈) + IA q̈ + FV q̇ + FS sign(q̇)`
+/// The regressor `Y(q, q̇, q̈)` (`n × P`) with `Y π = τ = RNEA(q, q̇, q̈) + FV q̇ + FS sign(q̇)`
 /// (see the [module docs](self)), for `q`, `q̇`, `q̈` of length `n`, into `data.y`.
 ///
 /// # Errors
@@ -243,7 +244,7 @@ pub fn regressor<'d>(
 }
 
 /// Both residual regressors in one pass: `Y_p(q, q̇)` into `data.y_p` and `Y_β(q, q̇)` into
-/// `data.y_beta` (each `n × P`), for `q`, `q̇` of length `n`: `Y_p π = (M + diag IA) q̇` and
+/// `data.y_beta` (each `n × P`), for `q`, `q̇` of length `n`: `Y_p π = M q̇` and
 /// `Y_β π = g − Sᵀ q̇ + FV q̇ + FS sign(q̇)` (see the [module docs](self)).
 ///
 /// # Errors
@@ -281,13 +282,11 @@ pub fn residual_regressors<'d>(
     let layout = data.layout;
     for i in 0..robot.dof() {
         y_p[(i, layout.rotor_inertia(i))] = qd[i];
-        y_beta[(i, layout.viscous(i))] = qd[i];
-        y_beta[(i, layout.coulomb(i))] = sign(qd[i]);
     }
     Ok((&data.y_p, &data.y_beta))
 }
 
-/// The momentum regressor `Y_p(q, q̇)` (`n × P`), `Y_p π = (M(q) + diag IA) q̇`, into `data.y_p`
+/// The momentum regressor `Y_p(q, q̇)` (`n × P`), `Y_p π = M(q) q̇`, into `data.y_p`
 /// (computed with [`residual_regressors`], which fills `data.y_beta` too).
 ///
 /// # Errors
@@ -303,7 +302,7 @@ pub fn momentum_regressor<'d>(
 }
 
 /// The regressor `Y_β(q, q̇)` (`n × P`) of the momentum observer's model term,
-/// `Y_β π = β + τ_f = g(q) − Sᵀ(q, q̇) q̇ + FV q̇ + FS sign(q̇)`, into `data.y_beta` (computed with
+/// `Y_β π = β = g(q) − Sᵀ(q, q̇) q̇`, into `data.y_beta` (computed with
 /// [`residual_regressors`], which fills `data.y_p` too). Its inertial columns alone give `β`.
 ///
 /// # Errors

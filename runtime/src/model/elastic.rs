@@ -15,7 +15,7 @@
 //! Coordinates are `(q, θ)`, `2n` in all, `q` in the rigid robot's order and `θ_i` for joint `i`.
 
 use crate::error::{ModelError, Warning};
-use crate::model::{Body, Frame, Joint, JointKind, Robot};
+use crate::model::{Body, Drive, Frame, Joint, JointKind, Robot};
 use crate::spatial::{Inertia, Mat3, Real, Transform, Vec3};
 
 /// Which elastic-joint model.
@@ -223,6 +223,26 @@ impl ElasticRobot {
                 "give every moving joint a [joint.NAME] table (a stiff joint: a large stiffness)",
             ));
         }
+        // The rotor of an elastic joint is a body of this model, behind its spring: a rotor inertia
+        // reflected on the joint in the robot file (`IA`) would count it twice, so the link robot
+        // gets none, with a warning naming what was given.
+        let robot = if robot.joints().iter().any(|j| j.drive.rotor_inertia != 0.0) {
+            for j in robot.joints().iter().filter(|j| j.drive.rotor_inertia != 0.0) {
+                warnings.push(Warning {
+                    element: format!("{}: joint \"{}\"", robot.source(), j.name),
+                    message: format!(
+                        "its rotor inertia reflected on the joint (IA = {}) is not used: {file} makes the joint \
+                         elastic, and its rotor is the elastic table's (rotor_inertia, rotor side)",
+                        j.drive.rotor_inertia
+                    ),
+                });
+            }
+            let inertias: Vec<Inertia> = robot.bodies().iter().map(|b| b.inertia).collect();
+            let drives: Vec<Drive> = robot.joints().iter().map(|j| Drive { rotor_inertia: 0.0, ..j.drive }).collect();
+            robot.with_dynamic_parameters(&inertias, &drives)?
+        } else {
+            robot
+        };
         let joints: Vec<ElasticJoint> = joints.into_iter().flatten().collect();
         let rotors =
             joints.iter().enumerate().map(|(i, p)| place_rotor(&robot, i, p, file)).collect::<Result<Vec<_>, _>>()?;

@@ -58,16 +58,20 @@ pub struct Limits {
     pub effort: Option<Real>,
 }
 
-/// Joint-side actuation and friction parameters. Carried in the model; the rigid-body
-/// algorithms ignore them, the observers and the simulator use them.
+/// Joint-side actuation and friction parameters. The rotor inertia enters the dynamics (`M`,
+/// `τ`, the kinetic energy) as openSYMORO's `IA`; the friction is used by the observers, the
+/// simulator and the identification, not by the rigid-body algorithms (`τ` is the torque of the
+/// rigid bodies and rotors).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Drive {
     /// Viscous friction coefficient `F_v` (N·m·s/rad or N·s/m): `τ_f = F_v q̇`.
     pub viscous_friction: Real,
     /// Coulomb friction coefficient `F_s`: `τ_f = F_s sign(q̇)`.
     pub coulomb_friction: Real,
-    /// Rotor inertia reflected on the joint axis (kg·m², openSYMORO `IA`, already multiplied by
-    /// the squared gear ratio when the source gives it so).
+    /// Rotor inertia reflected on the joint axis (kg·m² or kg, openSYMORO `IA`): `M_ii += IA_i`,
+    /// `τ_i += IA_i q̈_i`. A `.par` file's `IA` is taken as given; a DH table's `rotor_inertia`
+    /// is rotor-side and becomes `rotor_inertia · gear_ratio²`. Zero for an elastic joint, whose
+    /// rotor is a body of the elastic model behind the spring.
     pub rotor_inertia: Real,
     /// Gear ratio between motor and joint (1 when unknown).
     pub gear_ratio: Real,

@@ -112,12 +112,16 @@ impl Row {
         }
     }
 
-    /// The drive; defaults: no friction, no rotor inertia, gear ratio 1, actuated.
+    /// The drive; defaults: no friction, no rotor inertia, gear ratio 1, actuated. The rotor
+    /// inertia is given rotor-side and reflected on the joint, `IA = rotor_inertia · gear_ratio²`;
+    /// an elastic row's rotor belongs to the elastic model (behind the spring), so its `IA` is 0.
     fn drive(&self) -> Drive {
+        let n = self.gear_ratio.unwrap_or(1.0);
+        let reflected = if self.stiffness.is_some() { 0.0 } else { self.rotor_inertia.unwrap_or(0.0) * n * n };
         Drive {
             viscous_friction: self.viscous_friction.unwrap_or(0.0),
             coulomb_friction: self.coulomb_friction.unwrap_or(0.0),
-            rotor_inertia: self.rotor_inertia.unwrap_or(0.0),
+            rotor_inertia: reflected,
             gear_ratio: self.gear_ratio.unwrap_or(1.0),
             actuated: self.actuated.unwrap_or(true),
         }

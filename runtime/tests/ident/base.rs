@@ -312,13 +312,10 @@ fn the_equivalent_standard_set_has_the_same_dynamics() {
                     d.beta(&q, &qd, &mut beta).unwrap();
                     d.residual_terms(&q, &qd, &mut p, &mut bb).unwrap();
                     assert_eq!(bb, beta);
+                    // M, τ and p include the rotor inertias IA; friction is added here.
                     for (i, j) in r.joints().iter().enumerate() {
                         let dr = &j.drive;
-                        m[(i, i)] += dr.rotor_inertia;
-                        p[i] += dr.rotor_inertia * qd[i];
-                        tau[i] += dr.rotor_inertia * qdd[i]
-                            + dr.viscous_friction * qd[i]
-                            + dr.coulomb_friction * regressor::sign(qd[i]);
+                        tau[i] += dr.viscous_friction * qd[i] + dr.coulomb_friction * regressor::sign(qd[i]);
                     }
                     out.push((m, [tau, g, beta, p]));
                 }

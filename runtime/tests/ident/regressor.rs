@@ -32,12 +32,13 @@ fn states(robot: &Robot, seed: u64, count: usize) -> Vec<(Vec<Real>, Vec<Real>, 
         .collect()
 }
 
-/// `RNEA + IA q̈ + FV q̇ + FS sign(q̇)`: the torque the regressor must reproduce.
+/// `RNEA + FV q̇ + FS sign(q̇)` (RNEA includes the rotor inertias, `IA q̈`): the torque the
+/// regressor must reproduce.
 fn torque(robot: &Robot, data: &mut Data, q: &[Real], qd: &[Real], qdd: &[Real]) -> DVector<Real> {
     let mut tau = rnea::rnea(robot, data, q, qd, qdd).unwrap().clone();
     for (i, j) in robot.joints().iter().enumerate() {
         let d = &j.drive;
-        tau[i] += d.rotor_inertia * qdd[i] + d.viscous_friction * qd[i] + d.coulomb_friction * sign(qd[i]);
+        tau[i] += d.viscous_friction * qd[i] + d.coulomb_friction * sign(qd[i]);
     }
     tau
 }
@@ -78,14 +79,11 @@ fn residual_regressors_give_momentum_and_beta() {
             dynamics.mass_matrix(&q, &mut m).unwrap();
             dynamics.beta(&q, &qd, &mut beta).unwrap();
             let qdv = DVector::from_column_slice(&qd);
-            let mut want_p = &m * &qdv;
-            let mut want_b = beta.clone();
-            for (i, j) in robot.joints().iter().enumerate() {
-                want_p[i] += j.drive.rotor_inertia * qd[i];
-                want_b[i] += j.drive.viscous_friction * qd[i] + j.drive.coulomb_friction * sign(qd[i]);
-            }
+            let want_p = &m * &qdv;
+            let want_b = beta.clone();
+            // M includes diag(IA); β has no friction.
             assert!(rel_err(&p, &want_p) <= 1e-10, "{name}: Y_p π vs (M + diag IA) q̇: {:e}", rel_err(&p, &want_p));
-            assert!(rel_err(&b, &want_b) <= 1e-10, "{name}: Y_β π vs β + τ_f: {:e}", rel_err(&b, &want_b));
+            assert!(rel_err(&b, &want_b) <= 1e-10, "{name}: Y_β π vs β: {:e}", rel_err(&b, &want_b));
             // The single-purpose entry points give the same matrices.
             let (y_p, y_beta) = (y_p.clone(), y_beta.clone());
             assert_eq!(regressor::momentum_regressor(&robot, &mut reg, &q, &qd).unwrap(), &y_p);
@@ -137,8 +135,6 @@ fn inertial_columns_match_the_unit_parameter_route() {
                 (y.column(layout.viscous(i)), qd[i], "Y's FV"),
                 (y.column(layout.coulomb(i)), sign(qd[i]), "Y's FS"),
                 (y_p.column(layout.rotor_inertia(i)), qd[i], "Y_p's IA"),
-                (y_beta.column(layout.viscous(i)), qd[i], "Y_β's FV"),
-                (y_beta.column(layout.coulomb(i)), sign(qd[i]), "Y_β's FS"),
             ] {
                 let mut e = DVector::zeros(n);
                 e[i] = want;
@@ -147,13 +143,15 @@ fn inertial_columns_match_the_unit_parameter_route() {
             for c in [layout.viscous(i), layout.coulomb(i)] {
                 assert!(y_p.column(c).iter().all(|v| *v == 0.0), "{name}: Y_p has no friction");
             }
-            assert!(y_beta.column(layout.rotor_inertia(i)).iter().all(|v| *v == 0.0), "{name}: Y_β has no IA");
+            for c in [layout.rotor_inertia(i), layout.viscous(i), layout.coulomb(i)] {
+                assert!(y_beta.column(c).iter().all(|v| *v == 0.0), "{name}: Y_β has no drive columns");
+            }
         }
     }
 }
 
-/// Along `q(t) = q₀ + q̇₀ t + ½ q̈₀ t²` the momentum balance `ṗ = τ − (β + τ_f)` holds, i.e.
-/// `d/dt (Y_p π) = Y π − Y_β π` (central differences), for a parameter set unrelated to the
+/// Along `q(t) = q₀ + q̇₀ t + ½ q̈₀ t²` the momentum balance `ṗ = τ − β − τ_f` holds, i.e.
+/// `d/dt (Y_p π) = Y π − Y_β π − τ_f` (central differences), for a parameter set unrelated to the
 /// file's: a check of `Y_β` that does not go through the Coriolis matrix.
 #[test]
 fn momentum_balance_holds_along_a_motion() {
@@ -183,9 +181,12 @@ fn momentum_balance_holds_along_a_motion() {
             };
             let p_dot = (p_at(h) - p_at(-h)) / (2.0 * h);
             let tau = regressor::regressor(&robot, &mut reg, &q0, &qd0, &qdd).unwrap() * &pi;
-            let model = regressor::beta_regressor(&robot, &mut reg, &q0, &qd0).unwrap() * &pi;
+            let mut model = regressor::beta_regressor(&robot, &mut reg, &q0, &qd0).unwrap() * &pi;
+            for (i, j) in robot.joints().iter().enumerate() {
+                model[i] += j.drive.viscous_friction * qd0[i] + j.drive.coulomb_friction * sign(qd0[i]);
+            }
             let e = rel_err(&p_dot, &(&tau - &model));
-            assert!(e < 1e-6, "{name}: d/dt(Y_p π) vs Y π − Y_β π: {e:e}");
+            assert!(e < 1e-6, "{name}: d/dt(Y_p π) vs Y π − Y_β π − τ_f: {e:e}");
         }
     }
 }

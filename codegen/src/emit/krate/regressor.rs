@@ -100,7 +100,7 @@ fn list(r: &RegressorDerivation, base: Option<&[usize]>) -> Vec<Function> {
             Function {
                 name: "base_momentum_regressor",
                 head: quote! {
-                    /// The columns [`BASE_COLUMNS`] of [`momentum_regressor`]: `p = (M + diag IA) q̇ = Y_p,b π_b` (the
+                    /// The columns [`BASE_COLUMNS`] of [`momentum_regressor`]: `p = M q̇ = Y_p,b π_b` (the
                     /// regrouping that makes the columns of `Y` dependent leaves the energies unchanged, so it holds
                     /// for `p` and `β` too).
                     pub fn base_momentum_regressor(q: &[f64; DOF], qd: &[f64; DOF]) -> SMatrix<f64, DOF, BASE_PARAMS>
@@ -126,7 +126,7 @@ fn list(r: &RegressorDerivation, base: Option<&[usize]>) -> Vec<Function> {
                 name: "regressor",
                 head: quote! {
                     /// The regressor `Y(q, q̇, q̈)` with the Coulomb columns `sqd` given (`sign(q̇)` in [`regressor`], or a
-                    /// smoothed sign): `τ = M q̈ + S q̇ + g + IA q̈ + FV q̇ + FS sqd = Y π` with the standard parameters
+                    /// smoothed sign): `τ = M q̈ + S q̇ + g + FV q̇ + FS sqd = Y π` with the standard parameters
                     /// `π` ([`PARAM_NAMES`]).
                     pub fn regressor_with_signs(q: &[f64; DOF], qd: &[f64; DOF], qdd: &[f64; DOF], sqd: &[f64; DOF]) -> SMatrix<f64, DOF, PARAMS>
                 },
@@ -137,7 +137,7 @@ fn list(r: &RegressorDerivation, base: Option<&[usize]>) -> Vec<Function> {
             Function {
                 name: "momentum_regressor",
                 head: quote! {
-                    /// The momentum regressor `Y_p(q, q̇)`: `p = (M + diag IA) q̇ = Y_p π` (the reflected rotor inertias are
+                    /// The momentum regressor `Y_p(q, q̇)`: `p = M q̇ = Y_p π` (the reflected rotor inertias are
                     /// part of the momentum whose rate the model's `τ` is; the friction columns are zero).
                     pub fn momentum_regressor(q: &[f64; DOF], qd: &[f64; DOF]) -> SMatrix<f64, DOF, PARAMS>
                 },
@@ -172,7 +172,7 @@ pub(super) fn functions(ctx: &mut Ctx, r: &RegressorDerivation, base: Option<&[u
             qd.map(|v| if v > 0.0 { 1.0 } else if v < 0.0 { -1.0 } else { 0.0 })
         }
 
-        /// The regressor `Y(q, q̇, q̈)`: `τ = M q̈ + S q̇ + g + IA q̈ + FV q̇ + FS sign(q̇) = Y π` with the standard
+        /// The regressor `Y(q, q̇, q̈)`: `τ = M q̈ + S q̇ + g + FV q̇ + FS sign(q̇) = Y π` with the standard
         /// parameters `π` ([`PARAM_NAMES`], [`STANDARD_PARAMETERS`]); `sign(0) = 0`.
         #[inline]
         pub fn regressor(q: &[f64; DOF], qd: &[f64; DOF], qdd: &[f64; DOF]) -> SMatrix<f64, DOF, PARAMS> {
