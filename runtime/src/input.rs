@@ -185,6 +185,29 @@ pub fn read_text(path: &Path, kind: Kind) -> std::io::Result<String> {
     Ok(text)
 }
 
+/// Checks that `path` is a regular file of at most `kind.limit()` bytes, then reads its bytes.
+///
+/// # Errors
+/// As [`read_text`], but any bytes are accepted.
+pub fn read_bytes(path: &Path, kind: Kind) -> std::io::Result<Vec<u8>> {
+    let mut file = open(path, kind)?;
+    let mut bytes = Vec::with_capacity(usize::try_from(file.get_ref().metadata()?.len()).unwrap_or(0));
+    file.read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > kind.limit() {
+        return Err(too_large(bytes.len() as u64, kind));
+    }
+    Ok(bytes)
+}
+
+/// `bytes` as text: UTF-8 when they are, else Latin-1 (ISO 8859-1, every byte one character, as
+/// the original SYMORO+ files are written); the flag says whether the fallback was taken.
+pub fn utf8_or_latin1(bytes: Vec<u8>) -> (String, bool) {
+    match String::from_utf8(bytes) {
+        Ok(text) => (text, false),
+        Err(e) => (e.into_bytes().iter().map(|&b| char::from(b)).collect(), true),
+    }
+}
+
 /// `text` without a leading UTF-8 byte-order mark (U+FEFF), which text readers accept.
 pub fn strip_bom(text: &str) -> &str {
     text.strip_prefix('\u{feff}').unwrap_or(text)

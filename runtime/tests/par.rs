@@ -345,6 +345,9 @@ fn expressions_comments_and_old_spellings() {
         ("atan2(1, 1)", FRAC_PI_4),
         ("sqrt(2)/2", 2f64.sqrt() / 2.0),
         ("+.25", 0.25),
+        // openSYMORO writes Python's power operator.
+        ("0.5**2 + 2**-1", 0.75),
+        ("-2**2 / 8", -0.5),
     ];
     for (text, want) in values {
         let r = parse(&base.replace("alpha = {0,0}", &format!("alpha = {{0, {text}}}"))).unwrap();
@@ -502,4 +505,24 @@ proptest! {
     fn arbitrary_text_never_panics(text in "[ -~\n]{0,300}") {
         let _ = par::from_str(&text, "garbage.par", &[]);
     }
+}
+
+#[test]
+fn latin1_files_are_read_with_a_warning() {
+    // SYMORO+ files are Latin-1: an accented comment (é = 0xE9) is not valid UTF-8.
+    let utf8 = fixture("planar2r.par");
+    let mut bytes = b"(* mod\xe8le plan \xe0 deux articulations *)\n".to_vec();
+    bytes.extend_from_slice(utf8.as_bytes());
+    assert!(String::from_utf8(bytes.clone()).is_err());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("planar2r.par");
+    std::fs::write(&path, &bytes).unwrap();
+    let r = load(&path, &LoadOptions::default()).unwrap();
+    let w: Vec<String> = r.warnings().iter().map(|w| w.to_string()).collect();
+    assert!(w.iter().any(|w| w.contains("Latin-1") && w.contains("planar2r.par")), "{w:?}");
+    assert_same_dynamics(&r, &parse(&utf8).unwrap(), 5, 2, 0.0);
+    // A UTF-8 file gets no such warning.
+    std::fs::write(&path, utf8.as_bytes()).unwrap();
+    let r = load(&path, &LoadOptions::default()).unwrap();
+    assert!(r.warnings().iter().all(|w| !w.message.contains("Latin-1")));
 }

@@ -44,13 +44,29 @@ pub struct LoadOptions {
 pub fn load_description(path: impl AsRef<Path>, options: &LoadOptions) -> Result<RobotBuilder, ModelError> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    let text = crate::input::read_text(path, crate::input::Kind::Robot)
-        .map_err(|source| ModelError::Io { file: file.clone(), source })?;
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    let Some(format) = Format::of_extension(ext.as_deref()) else {
+    let format = Format::of_extension(ext.as_deref());
+    let io = |source| ModelError::Io { file: file.clone(), source };
+    // openSYMORO `.par` files from SYMORO+ are Latin-1 (accented comments): read as such, said in
+    // a warning; the other formats are UTF-8 by their specifications.
+    let (text, latin1) = if format == Some(Format::Par) {
+        crate::input::utf8_or_latin1(crate::input::read_bytes(path, crate::input::Kind::Robot).map_err(io)?)
+    } else {
+        (crate::input::read_text(path, crate::input::Kind::Robot).map_err(io)?, false)
+    };
+    let Some(format) = format else {
         return Err(ModelError::UnknownFormat { file });
     };
     let mut builder = format.read(&text, &file, &options.params)?;
+    if latin1 {
+        builder.warnings.insert(
+            0,
+            crate::Warning {
+                element: file.clone(),
+                message: "not valid UTF-8: read as Latin-1 (ISO 8859-1), as SYMORO+ writes its files".into(),
+            },
+        );
+    }
     if !options.params.is_empty() && format != Format::Par {
         return Err(ModelError::invalid(
             &file,

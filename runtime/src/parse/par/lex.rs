@@ -11,7 +11,7 @@ pub(super) enum Tok {
     Ident(String),
     /// A number literal.
     Num(Real),
-    /// One of `+-*/^(){},=;`.
+    /// One of `+-*/^(){},=;` (`**` is read as `^`).
     Punct(char),
     /// The end of a line (statements end there, outside lists).
     Newline,
@@ -84,6 +84,10 @@ pub(super) fn lex(text: &str, file: &str) -> Result<Lexed, ModelError> {
             let end = lexer.offset(j);
             lexer.push(Tok::Ident(text[start..end].to_string()), start, end);
             lexer.advance(j - lexer.i);
+        } else if c == '*' && lexer.at(lexer.i + 1) == Some('*') {
+            // Python's power operator, as openSYMORO writes expressions: `a**2` is `a^2`.
+            lexer.push(Tok::Punct('^'), start, start + 2);
+            lexer.advance(2);
         } else if "+-*/^(){},=;".contains(c) {
             lexer.push(Tok::Punct(c), start, start + c.len_utf8());
             lexer.advance(1);
