@@ -88,8 +88,8 @@ fn close(a: &[f64], b: &[f64], what: &str) {
 }
 
 /// `Y π`, `Y_p π`, `Y_β π` of the derivation `d` (of a robot with `params`'s geometry) against the
-/// runtime on `params`: `rnea + IA q̈ + FV q̇ + FS sign(q̇)`, and `RuntimeDynamics`'s `p = M q̇` (plus
-/// `IA q̇`) and `β`.
+/// runtime on `params`: `rnea + FV q̇ + FS sign(q̇)` (RNEA with the rotor inertias `IA`), and
+/// `RuntimeDynamics`'s `p = M q̇` (`M` holding `diag IA`) and `β`.
 fn check(d: &RegressorDerivation, params: &Robot, name: &str) {
     let n = d.n;
     let pi = standard_parameters(params);
@@ -107,16 +107,11 @@ fn check(d: &RegressorDerivation, params: &Robot, name: &str) {
         let ev = |e: &[resgen_codegen::ir::ExprId]| d.graph.eval(e, &x);
         let mut tau = rnea::rnea(params, &mut data, &q, &qd, &qdd).unwrap().clone();
         for (i, j) in params.joints().iter().enumerate() {
-            tau[i] += j.drive.rotor_inertia * qdd[i]
-                + j.drive.viscous_friction * qd[i]
-                + j.drive.coulomb_friction * sign(qd[i]);
+            tau[i] += j.drive.viscous_friction * qd[i] + j.drive.coulomb_friction * sign(qd[i]);
         }
         close(&times(&ev(&d.regressor), &pi), tau.as_slice(), &format!("{name} Y π"));
         let (mut p, mut beta) = (DVector::zeros(n), DVector::zeros(n));
         dynamics.residual_terms(&q, &qd, &mut p, &mut beta).unwrap();
-        for (i, j) in params.joints().iter().enumerate() {
-            p[i] += j.drive.rotor_inertia * qd[i];
-        }
         close(&times(&ev(&d.momentum_regressor), &pi), p.as_slice(), &format!("{name} Y_p π"));
         close(&times(&ev(&d.beta_regressor), &pi), beta.as_slice(), &format!("{name} Y_β π"));
         // The drive columns of Y_β and the friction columns of Y_p vanish.
@@ -163,4 +158,51 @@ fn names_follow_the_layout() {
     assert_eq!(pi[19], b.mass);
     assert_eq!(pi[21], robot.joints()[1].drive.rotor_inertia);
     assert_eq!(pi[25], robot.joints()[1].drive.coulomb_friction);
+}
+
+#[test]
+fn the_size_estimate_covers_the_regressor_and_elastic_parts() {
+    use resgen_codegen::estimate::estimate;
+    use resgen_codegen::{CrateOptions, base_regressor_options, generate, generate_elastic, generate_regressor};
+    let options =
+        CrateOptions { source_label: String::new(), runtime_path: String::new(), package: None, standalone: false };
+    let root = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../robots"));
+    for file in ["ur5.urdf", "puma560.toml"] {
+        let robot = load(root.join(file), &LoadOptions::default()).unwrap();
+        let e = estimate(&robot);
+        let plain = generate(&robot, &options).unwrap().lib_rs.len() as u64;
+        let with = generate_regressor(&robot, &base_regressor_options(&robot).unwrap(), &options).unwrap();
+        let with = with.lib_rs.len() as u64;
+        assert!(with > plain);
+        // The estimate with the part grows at least as much as the crate does.
+        let (e0, e1) = (e.lib_rs_bytes as f64, e.with_parts(false, true).lib_rs_bytes as f64);
+        assert!(
+            e1 / e0 >= with as f64 / plain as f64,
+            "{file}: estimate ×{} vs emitted ×{}",
+            e1 / e0,
+            with as f64 / plain as f64
+        );
+        assert!(with <= e.with_parts(false, true).lib_rs_bytes, "{file}: {with} bytes emitted");
+    }
+    let robot = load(root.join("ur5.urdf"), &LoadOptions::default()).unwrap();
+    let e = estimate(&robot);
+    let plain = generate(&robot, &options).unwrap().lib_rs.len() as f64;
+    let elastic = resgen_runtime::parse::elastic::load(root.join("ur5.elastic.toml"), robot).unwrap();
+    let model = resgen_runtime::model::elastic::ElasticModel::Complete;
+    let with = generate_elastic(&elastic, model, &options).unwrap().lib_rs.len() as f64;
+    assert!(e.with_parts(true, false).lib_rs_bytes as f64 / e.lib_rs_bytes as f64 >= with / plain);
+}
+
+#[test]
+fn the_generator_lays_out_the_parameters_as_the_runtime_does() {
+    use resgen_runtime::ident::{ParameterLayout, standard_parameters as runtime_parameters};
+    for robot in robots() {
+        let layout = ParameterLayout::new(&robot);
+        assert_eq!(parameter_count(&robot), layout.len(), "{}", robot.name());
+        assert_eq!(parameter_names(&robot), layout.names(), "{}", robot.name());
+        let (a, b) = (standard_parameters(&robot), runtime_parameters(&robot));
+        for (k, (x, y)) in a.iter().zip(b.iter()).enumerate() {
+            assert!((x - y).abs() <= 1e-15 * (1.0 + y.abs()), "{}: {} = {x} vs {y}", robot.name(), layout.name(k));
+        }
+    }
 }

@@ -133,7 +133,7 @@ fn a_generated_crate_with_the_regressors_builds_and_agrees_with_the_runtime() {
         package: Some("resgen-regressor-probe-robot".into()),
         standalone: true,
     };
-    let regressor = RegressorOptions { base_columns: Some(cols.clone()) };
+    let regressor = RegressorOptions { base_columns: Some(cols.clone()), base_values: Some(pi_b.as_slice().to_vec()) };
     let krate = generate_regressor(&robot, &regressor, &options).unwrap();
     let names: Vec<&str> = krate.ops.iter().map(|(f, _)| f.as_str()).collect();
     assert!(names.ends_with(&[
@@ -181,7 +181,8 @@ fn a_generated_crate_with_the_regressors_builds_and_agrees_with_the_runtime() {
          fn main() {{\n    \
          show(\"pi\", &robot::STANDARD_PARAMETERS);\n    \
          let cols: Vec<f64> = robot::BASE_COLUMNS.iter().map(|&c| c as f64).collect();\n    \
-         show(\"cols\", &cols);\n{body}}}\n"
+         show(\"cols\", &cols);\n    \
+         show(\"pib\", &robot::BASE_PARAMETERS);\n{body}}}\n"
     );
     let probe = dir.path().join("probe");
     std::fs::create_dir_all(probe.join("src")).unwrap();
@@ -215,6 +216,7 @@ fn a_generated_crate_with_the_regressors_builds_and_agrees_with_the_runtime() {
     close(&v["pi"], pi.as_slice(), "STANDARD_PARAMETERS");
     let got_cols: Vec<usize> = v["cols"].iter().map(|&c| c as usize).collect();
     assert_eq!(got_cols, cols);
+    close(&v["pib"], pi_b.as_slice(), "BASE_PARAMETERS");
     let mut data = Data::new(&robot);
     let mut dynamics = RuntimeDynamics::new(robot.clone());
     let b = cols.len();
@@ -226,12 +228,10 @@ fn a_generated_crate_with_the_regressors_builds_and_agrees_with_the_runtime() {
         let ypb = DMatrix::from_row_slice(n, b, &v[&format!("Ypb{s}")]);
         let ybetab = DMatrix::from_row_slice(n, b, &v[&format!("Ybetab{s}")]);
         let mut tau = rnea::rnea(&robot, &mut data, q, qd, qdd).unwrap().clone();
-        let mut p = crba::mass_matrix(&robot, &mut data, q).unwrap().clone() * DVector::from_column_slice(qd);
+        // RNEA and CRBA include the rotor inertias IA; the friction is added here.
+        let p = crba::mass_matrix(&robot, &mut data, q).unwrap().clone() * DVector::from_column_slice(qd);
         for (i, j) in robot.joints().iter().enumerate() {
-            tau[i] += j.drive.rotor_inertia * qdd[i]
-                + j.drive.viscous_friction * qd[i]
-                + j.drive.coulomb_friction * sign(qd[i]);
-            p[i] += j.drive.rotor_inertia * qd[i];
+            tau[i] += j.drive.viscous_friction * qd[i] + j.drive.coulomb_friction * sign(qd[i]);
         }
         let mut beta = DVector::zeros(n);
         dynamics.beta(q, qd, &mut beta).unwrap();

@@ -21,10 +21,11 @@
 //! With them the inverse dynamics is linear (Atkeson, An & Hollerbach, "Estimation of inertial
 //! parameters of manipulator loads and links", IJRR 5(3), 1986; Khalil & Dombre 2002, ch. 12):
 //!
-//! `τ = Y(q, q̇, q̈) π = RNEA(q, q̇, q̈) (gravity included) + IA q̈ + FV q̇ + FS sign(q̇)`,
+//! `τ = Y(q, q̇, q̈) π = RNEA(q, q̇, q̈) + FV q̇ + FS sign(q̇)` (RNEA with gravity and with the
+//! rotor inertias, `M(q)` holding `diag IA`, [`crate::algorithms::rnea`]),
 //!
-//! and so are the momentum observer's terms, `p = (M(q) + diag IA) q̇ = Y_p(q, q̇) π` and
-//! `β + τ_f = g(q) − Sᵀ(q, q̇) q̇ + FV q̇ + FS sign(q̇) = Y_β(q, q̇) π` ([`regressor`]).
+//! and so are the momentum observer's terms, `p = M(q) q̇ = Y_p(q, q̇) π` and
+//! `β = g(q) − Sᵀ(q, q̇) q̇ = Y_β(q, q̇) π` (the friction `FV q̇ + FS sign(q̇)` is `Y`'s own columns) ([`regressor`]).
 //! Not every entry of `π` is identifiable from joint torques: [`base`] finds the base parameters,
 //! the independent linear combinations (Gautier's numeric method).
 //!
@@ -92,6 +93,21 @@ pub enum IdentError {
     NoJoints {
         /// The robot's name.
         robot: String,
+    },
+    /// The stacked regressor has fewer rows than the analysed columns, so it cannot show their rank.
+    #[error(
+        "{states} random states of {robot} give {rows} rows for {columns} parameters; the rank needs at least as many \
+         rows as parameters: sample more states (or leave their number to the default)"
+    )]
+    TooFewStates {
+        /// The robot's name.
+        robot: String,
+        /// The states asked for.
+        states: usize,
+        /// Rows of the stacked regressor (`n ·` states).
+        rows: usize,
+        /// Columns analysed.
+        columns: usize,
     },
     /// The rank decision is not clear-cut: the column-by-column selection and the singular values
     /// of the stacked regressor disagree on the number of independent columns.

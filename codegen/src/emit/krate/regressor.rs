@@ -16,7 +16,7 @@ use crate::model::regressor::{RegressorDerivation, parameter_names, standard_par
 
 /// The constants: `PARAMS`, `PARAM_NAMES`, `STANDARD_PARAMETERS`, and with `base` the base
 /// parameters' `BASE_PARAMS`, `BASE_COLUMNS`, `BASE_PARAM_NAMES`.
-pub(super) fn constants(robot: &Robot, base: Option<&[usize]>) -> TokenStream {
+pub(super) fn constants(robot: &Robot, base: Option<&[usize]>, base_values: Option<&[f64]>) -> TokenStream {
     let names = parameter_names(robot);
     let values: Vec<TokenStream> = standard_parameters(robot).into_iter().map(float_lit).collect();
     let p = usize_lit(names.len());
@@ -44,6 +44,14 @@ pub(super) fn constants(robot: &Robot, base: Option<&[usize]>) -> TokenStream {
             /// Names of the base parameters: the standard parameter of each column in [`BASE_COLUMNS`].
             pub const BASE_PARAM_NAMES: [&str; BASE_PARAMS] = [#(#base_names),*];
         });
+        if let Some(values) = base_values {
+            let v = values.iter().map(|&x| float_lit(x));
+            out.extend(quote! {
+                /// The robot's base parameters `π_b` (each independent standard parameter plus its
+                /// regrouped dependent ones): `τ = base_regressor(q, q̇, q̈) · π_b`.
+                pub const BASE_PARAMETERS: [f64; BASE_PARAMS] = [#(#v),*];
+            });
+        }
     }
     out
 }
@@ -92,7 +100,7 @@ fn list(r: &RegressorDerivation, base: Option<&[usize]>) -> Vec<Function> {
             Function {
                 name: "base_momentum_regressor",
                 head: quote! {
-                    /// The columns [`BASE_COLUMNS`] of [`momentum_regressor`]: `p = (M + diag IA) q̇ = Y_p,b π_b` (the
+                    /// The columns [`BASE_COLUMNS`] of [`momentum_regressor`]: `p = M q̇ = Y_p,b π_b` (the
                     /// regrouping that makes the columns of `Y` dependent leaves the energies unchanged, so it holds
                     /// for `p` and `β` too).
                     pub fn base_momentum_regressor(q: &[f64; DOF], qd: &[f64; DOF]) -> SMatrix<f64, DOF, BASE_PARAMS>
@@ -118,7 +126,7 @@ fn list(r: &RegressorDerivation, base: Option<&[usize]>) -> Vec<Function> {
                 name: "regressor",
                 head: quote! {
                     /// The regressor `Y(q, q̇, q̈)` with the Coulomb columns `sqd` given (`sign(q̇)` in [`regressor`], or a
-                    /// smoothed sign): `τ = M q̈ + S q̇ + g + IA q̈ + FV q̇ + FS sqd = Y π` with the standard parameters
+                    /// smoothed sign): `τ = M q̈ + S q̇ + g + FV q̇ + FS sqd = Y π` with the standard parameters
                     /// `π` ([`PARAM_NAMES`]).
                     pub fn regressor_with_signs(q: &[f64; DOF], qd: &[f64; DOF], qdd: &[f64; DOF], sqd: &[f64; DOF]) -> SMatrix<f64, DOF, PARAMS>
                 },
@@ -129,7 +137,7 @@ fn list(r: &RegressorDerivation, base: Option<&[usize]>) -> Vec<Function> {
             Function {
                 name: "momentum_regressor",
                 head: quote! {
-                    /// The momentum regressor `Y_p(q, q̇)`: `p = (M + diag IA) q̇ = Y_p π` (the reflected rotor inertias are
+                    /// The momentum regressor `Y_p(q, q̇)`: `p = M q̇ = Y_p π` (the reflected rotor inertias are
                     /// part of the momentum whose rate the model's `τ` is; the friction columns are zero).
                     pub fn momentum_regressor(q: &[f64; DOF], qd: &[f64; DOF]) -> SMatrix<f64, DOF, PARAMS>
                 },
@@ -164,7 +172,7 @@ pub(super) fn functions(ctx: &mut Ctx, r: &RegressorDerivation, base: Option<&[u
             qd.map(|v| if v > 0.0 { 1.0 } else if v < 0.0 { -1.0 } else { 0.0 })
         }
 
-        /// The regressor `Y(q, q̇, q̈)`: `τ = M q̈ + S q̇ + g + IA q̈ + FV q̇ + FS sign(q̇) = Y π` with the standard
+        /// The regressor `Y(q, q̇, q̈)`: `τ = M q̈ + S q̇ + g + FV q̇ + FS sign(q̇) = Y π` with the standard
         /// parameters `π` ([`PARAM_NAMES`], [`STANDARD_PARAMETERS`]); `sign(0) = 0`.
         #[inline]
         pub fn regressor(q: &[f64; DOF], qd: &[f64; DOF], qdd: &[f64; DOF]) -> SMatrix<f64, DOF, PARAMS> {
