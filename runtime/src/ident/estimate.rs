@@ -1,5 +1,5 @@
 //! Step 2 of the two-step identification: the base parameters by weighted least squares on the
-//! stacked regressor (Mronga et al., "Atlas hydraulic arms", IROS 2016, §II-D-1, eqs. (14)–(19);
+//! stacked regressor (Vorndamme, Schappler, Tödtheide & Haddadin, "Soft robotics for the hydraulic Atlas arms", IROS 2016, §II-D-1, eqs. (14)–(19);
 //! `shared/seeds/002_*.txt`), and the one-step variant that estimates friction with them.
 //!
 //! # The model

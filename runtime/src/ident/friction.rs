@@ -1,5 +1,5 @@
 //! Step 1 of the two-step identification: viscous and Coulomb friction per joint from runs at
-//! constant velocity (Mronga et al., "Atlas hydraulic arms", IROS 2016, §II-D-2 and Fig. 4;
+//! constant velocity (Vorndamme, Schappler, Tödtheide & Haddadin, "Soft robotics for the hydraulic Atlas arms", IROS 2016, §II-D-2 and Fig. 4;
 //! `shared/seeds/002_*.txt`).
 //!
 //! The seed runs each joint at a set of constant velocities in both directions, takes the mean

@@ -36,7 +36,7 @@
 //! | [`params`] | the layout and names of `π`, `π` of a robot, a robot from `π`, physical consistency |
 //! | [`regressor`] | the numeric regressors `Y`, `Y_p`, `Y_β` by the Newton–Euler recursion, on preallocated [`regressor::RegressorData`] |
 //! | [`base`] | base parameters: independent columns, regrouping `π_b = π_1 + K π_2`, expressions, the base regressor |
-//! | [`friction`] | step 1 of seed 002 (Mronga et al., IROS 2016, §II-D): viscous and Coulomb friction per joint from constant-velocity runs |
+//! | [`friction`] | step 1 of seed 002 (Vorndamme et al., IROS 2016, §II-D): viscous and Coulomb friction per joint from constant-velocity runs |
 //! | [`excitation`] | trajectories for identification: optimized finite Fourier series within the joint limits, at rest at `t = 0` (Swevers et al. 1997), and the constant-velocity runs of the friction step |
 //! | [`estimate`] | step 2 (seed 002, eqs. (14)–(19)): the base parameters by weighted least squares on the friction-corrected torques, or friction and base parameters together; standard deviations, condition number, fit |
 //!
