@@ -611,6 +611,54 @@ pub enum Error {
         #[source]
         source: std::string::FromUtf8Error,
     },
+
+    // --- Identification (`resgen identify`, `--params`) ---
+    /// A model file (`--params MODEL.json`) cannot be read or parsed, or belongs to another robot
+    /// (the message names the file, the field or what differs).
+    #[error(transparent)]
+    ModelFile(#[from] resgen_runtime::io::identified_model::ModelFileError),
+    /// The identification failed: a log that does not excite the parameters (the message names
+    /// them and says what to record), a friction log without usable constant-velocity runs, a log
+    /// too short for its derivative window.
+    #[error("{}{source}", file.as_ref().map(|f| format!("{}: ", f.display())).unwrap_or_default())]
+    Identify {
+        /// The log the error is about, if one.
+        file: Option<PathBuf>,
+        /// Why.
+        #[source]
+        source: resgen_runtime::ident::identify::IdentifyError,
+    },
+    /// `--method two-step` without `--friction-log`, or `--method one-step` with one.
+    #[error("{0}")]
+    IdentifyMethod(&'static str),
+    /// `resgen simulate --params`: the identified model's inertia matrix is not positive definite
+    /// at a state of the run.
+    #[error(
+        "{}: {source}; with the identified model of {}: its base parameters are not those of physical bodies at \
+         this state (M(q) is not positive definite); keep the run within the configurations of the identification \
+         log, identify with a richer excitation, or simulate with the robot file's parameters",
+        scenario.display(),
+        model.display()
+    )]
+    IdentifiedInertia {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// The model file.
+        model: PathBuf,
+        /// The simulator's error.
+        #[source]
+        source: ScenarioError,
+    },
+    /// `--params` where the identified model does not apply.
+    #[error("resgen {command} --params {}: {why}", model.display())]
+    ParamsUnsupported {
+        /// The subcommand.
+        command: &'static str,
+        /// The model file.
+        model: PathBuf,
+        /// Why, and what to do instead.
+        why: &'static str,
+    },
 }
 
 /// Why a state of a samples (or reference) file does not fit the robot.

@@ -17,6 +17,10 @@
 //!   a logged run and prints JSON-lines events (see [`commands::detect`]).
 //! * `resgen calibrate ROBOT_FILE --log FREE.csv --out THRESHOLDS.json` calibrates velocity-based
 //!   thresholds for `resgen detect --calibration` (see [`commands::calibrate`]).
+//! * `resgen identify ROBOT_FILE --log EXCITE.csv [--friction-log FRICTION.csv] --out MODEL.json`
+//!   identifies the base parameters and friction (see [`commands::identify`]); `eval`, `detect`,
+//!   `calibrate`, `simulate` and `generate` take `--params MODEL.json` to run on that model
+//!   ([`robot::ParamsArgs`]).
 //!
 //! The work is done by `resgen-runtime` and `resgen-codegen`; this binary only parses arguments,
 //! reads and checks the inputs, and formats the outputs. Each subcommand's module owns its
@@ -38,7 +42,7 @@ use std::process::ExitCode;
 use clap::error::ErrorKind;
 use clap::{CommandFactory, Parser, Subcommand};
 
-use crate::commands::{calibrate, compare, detect, eval, generate, info, simulate};
+use crate::commands::{calibrate, compare, detect, eval, generate, identify, info, simulate};
 use crate::error::Error;
 
 /// Turns robot descriptions into dynamics for model-based collision and fault detection.
@@ -67,6 +71,8 @@ enum Command {
     Detect(detect::DetectArgs),
     /// Calibrate velocity-based thresholds (Sotoudehnejad et al.) on a collision-free log.
     Calibrate(calibrate::CalibrateArgs),
+    /// Identify the base parameters and friction from logged runs; writes MODEL.json for --params.
+    Identify(identify::IdentifyArgs),
 }
 
 impl Command {
@@ -80,6 +86,7 @@ impl Command {
             Command::Simulate(args) => ("simulate", &args.robot),
             Command::Detect(args) => ("detect", &args.robot),
             Command::Calibrate(args) => ("calibrate", &args.robot),
+            Command::Identify(args) => ("identify", &args.robot),
         }
     }
 }
@@ -108,6 +115,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Simulate(args) => simulate::run(&args),
         Command::Detect(args) => detect::run(&args),
         Command::Calibrate(args) => calibrate::run(&args),
+        Command::Identify(args) => identify::run(&args),
     }
 }
 

@@ -1,5 +1,6 @@
 //! The robot of every subcommand: [`RobotArgs`] (the robot file with its `--lock`s and `--param`s)
-//! and loading it, with the model's warnings printed to stderr once.
+//! and loading it, with the model's warnings printed to stderr once; [`ParamsArgs`] (`--params
+//! MODEL.json`), the identified model that replaces the robot's dynamic parameters.
 
 use std::path::{Path, PathBuf};
 
@@ -22,7 +23,8 @@ pub struct RobotArgs {
     /// Repeatable; applied in order.
     #[arg(long = "lock", value_name = "NAME=VALUE", value_parser = parse_assignment)]
     pub locks: Vec<(String, Real)>,
-    /// Value of a symbolic parameter of an openSYMORO .par file. Repeatable.
+    /// Value of a symbolic parameter of an openSYMORO .par file (a length, a mass of the
+    /// description). Repeatable. Not the identified parameters: those are --params MODEL.json.
     #[arg(long = "param", value_name = "NAME=VALUE", value_parser = parse_assignment)]
     pub params: Vec<(String, Real)>,
 }
@@ -100,6 +102,52 @@ impl RobotArgs {
         let robot = description.build()?;
         print_warnings(&robot);
         Ok((description, robot))
+    }
+}
+
+/// `--params MODEL.json`: the dynamic model identified by `resgen identify`, shared by the
+/// subcommands that compute dynamics.
+#[derive(Debug, Args)]
+pub struct ParamsArgs {
+    /// Use the dynamic model identified by `resgen identify` (MODEL.json): its base parameters and
+    /// friction replace the robot file's masses, inertias and friction (the kinematics stay the
+    /// robot file's, which must be the robot the model was identified on). Not --param, which sets
+    /// a symbolic parameter of a .par file.
+    #[arg(long = "params", value_name = "MODEL.json")]
+    pub params: Option<PathBuf>,
+}
+
+impl ParamsArgs {
+    /// The model file, if given.
+    pub fn path(&self) -> Option<&Path> {
+        self.params.as_deref()
+    }
+
+    /// `robot` with the identified model of `--params` when given
+    /// ([`ModelFile::apply`](resgen_runtime::io::identified_model::ModelFile::apply)), else `robot`
+    /// itself. The model's warnings (a negative friction estimate used as 0) go to stderr.
+    ///
+    /// # Errors
+    /// When the model file cannot be read or parsed, or belongs to another robot.
+    pub fn apply(&self, robot: Robot) -> Result<Robot, Error> {
+        let Some(path) = &self.params else { return Ok(robot) };
+        let model = resgen_runtime::io::identified_model::ModelFile::read(path)?;
+        let applied = model.apply(&robot, &path.display().to_string())?;
+        for w in &applied.warnings {
+            eprintln!("warning: {}: {w}", path.display());
+        }
+        Ok(applied.robot)
+    }
+
+    /// Refuses `--params` for what it does not model (`why` says what and what to do instead).
+    ///
+    /// # Errors
+    /// [`Error::ParamsUnsupported`] when `--params` is given.
+    pub fn refuse(&self, command: &'static str, why: &'static str) -> Result<(), Error> {
+        match &self.params {
+            Some(path) => Err(Error::ParamsUnsupported { command, model: path.clone(), why }),
+            None => Ok(()),
+        }
     }
 }
 

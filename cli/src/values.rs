@@ -44,6 +44,26 @@ pub fn samples(s: &str) -> Result<usize, String> {
     }
 }
 
+/// The largest `resgen identify --decimate`: beyond it a log of a day at 1 kHz keeps a handful
+/// of samples.
+pub const MAX_DECIMATE: usize = 1_000_000;
+
+/// Parses `resgen identify --decimate`: a whole number from 1 to [`MAX_DECIMATE`].
+pub fn decimate(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if (1..=MAX_DECIMATE).contains(&n) => Ok(n),
+        _ => Err(format!("expected a whole number of samples from 1 to {MAX_DECIMATE}, got \"{s}\"")),
+    }
+}
+
+/// Parses `resgen identify --max-condition`: a finite number above 1.
+pub fn condition_limit(s: &str) -> Result<Real, String> {
+    match number(s) {
+        Some(x) if x > 1.0 => Ok(x),
+        _ => Err(format!("expected a finite number > 1, got \"{s}\"")),
+    }
+}
+
 /// `s` as a finite number.
 fn number(s: &str) -> Option<Real> {
     s.trim().parse::<Real>().ok().filter(|x| x.is_finite())
@@ -67,5 +87,9 @@ mod tests {
         assert!(spread("100001").is_err() && spread("-1").is_err() && spread("18446744073709551615").is_err());
         assert_eq!(samples("0"), Ok(0));
         assert!(samples("1000001").is_err());
+        assert_eq!(decimate("1"), Ok(1));
+        assert!(decimate("0").is_err() && decimate("1000001").is_err() && decimate("x").is_err());
+        assert_eq!(condition_limit("1e8"), Ok(1e8));
+        assert!(condition_limit("1").is_err() && condition_limit("inf").is_err());
     }
 }

@@ -13,6 +13,7 @@
 //! | samples file, reference file (JSON) | 256 MiB |
 //! | scenario file (TOML, JSON) | 16 MiB |
 //! | thresholds file (JSON) | 64 MiB |
+//! | identified model (`MODEL.json`) | 64 MiB |
 //!
 //! Text readers also accept a leading UTF-8 byte-order mark (as written by some Windows editors):
 //! [`strip_bom`] removes it before parsing.
@@ -36,6 +37,8 @@ pub enum Kind {
     Scenario,
     /// Calibrated velocity thresholds (JSON).
     Thresholds,
+    /// An identified dynamic model (`MODEL.json` of `resgen identify`).
+    Model,
 }
 
 const MIB: u64 = 1 << 20;
@@ -44,7 +47,7 @@ impl Kind {
     /// The largest file of this kind that is read, in bytes (the table of the [module docs](self)).
     pub const fn limit(self) -> u64 {
         match self {
-            Kind::Robot | Kind::Thresholds => 64 * MIB,
+            Kind::Robot | Kind::Thresholds | Kind::Model => 64 * MIB,
             Kind::Log => 1024 * MIB,
             Kind::Samples | Kind::Reference => 256 * MIB,
             Kind::Scenario => 16 * MIB,
@@ -60,6 +63,7 @@ impl Kind {
             Kind::Reference => "reference file",
             Kind::Scenario => "scenario file",
             Kind::Thresholds => "thresholds file",
+            Kind::Model => "model file",
         }
     }
 
@@ -68,7 +72,7 @@ impl Kind {
         match self {
             Kind::Log => "split the log into shorter ones",
             Kind::Samples | Kind::Reference => "split the states over several files",
-            Kind::Robot | Kind::Scenario | Kind::Thresholds => "check that the path names the right file",
+            Kind::Robot | Kind::Scenario | Kind::Thresholds | Kind::Model => "check that the path names the right file",
         }
     }
 }

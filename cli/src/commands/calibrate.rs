@@ -16,7 +16,7 @@ use resgen_runtime::observers::velocity_threshold::{
 use resgen_runtime::spatial::Real;
 
 use crate::error::Error;
-use crate::robot::RobotArgs;
+use crate::robot::{ParamsArgs, RobotArgs};
 use crate::values::{non_negative, positive, spread};
 
 /// The most velocity bins of a joint a calibration holds (the limit of
@@ -53,9 +53,13 @@ pub struct CalibrateArgs {
     /// Added to every bound as a fraction of the joint's band half-width (≥ 0; 0: the paper's rule).
     #[arg(long, value_name = "F", default_value_t = 0.5, value_parser = non_negative("a fraction"))]
     pub relative_margin: Real,
-    /// Do not subtract the robot file's friction model.
+    /// Do not subtract the robot file's (or --params model's) friction model.
     #[arg(long)]
     pub no_friction: bool,
+    /// The identified model: the residuals of the calibration run on it (detect with the same
+    /// --params then).
+    #[command(flatten)]
+    pub params: ParamsArgs,
 }
 
 /// `resgen calibrate`: checks the output path, loads the robot (warnings on stderr) and the log,
@@ -67,10 +71,10 @@ pub struct CalibrateArgs {
 /// log, the calibration fails, or the thresholds file cannot be written.
 pub fn run(args: &CalibrateArgs) -> Result<(), Error> {
     crate::output::check_outputs(
-        &[("the robot file", Some(&args.robot.robot)), ("--log", Some(&args.log))],
+        &[("the robot file", Some(&args.robot.robot)), ("--log", Some(&args.log)), ("--params", args.params.path())],
         &[("--out", Some(&args.out))],
     )?;
-    let robot = args.robot.load_rigid("calibrate")?;
+    let robot = args.params.apply(args.robot.load_rigid("calibrate")?)?;
     let log = Log::read(&args.log, robot.dof())?;
     check_resolution(&robot, &log, args.resolution)?;
     let mut dynamics = RuntimeDynamics::new(robot.clone());

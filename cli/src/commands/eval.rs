@@ -16,7 +16,7 @@ use serde_json::Value;
 
 use crate::error::{Error, StateError};
 use crate::output::print_stdout;
-use crate::robot::{ElasticArgs, RobotArgs};
+use crate::robot::{ElasticArgs, ParamsArgs, RobotArgs};
 
 /// Arguments of `resgen eval`.
 #[derive(Debug, Args)]
@@ -35,6 +35,11 @@ pub struct EvalArgs {
     /// and `tau_full` in the coordinates (q, θ).
     #[command(flatten)]
     pub elastic: ElasticArgs,
+    /// The identified model: `tau`, `g`, `M`, `C`, `c` and the kinetic energy are the identified
+    /// model's (its base parameters determine them), the potential energy is determined up to a
+    /// constant; frames and Jacobians are the robot file's kinematics.
+    #[command(flatten)]
+    pub params: ParamsArgs,
 }
 
 /// Implementation that computes the values of `resgen eval`.
@@ -54,7 +59,26 @@ pub enum Backend {
 /// As [`read_samples`], [`runtime_json`] and the on-demand build ([`crate::ondemand::build`]).
 pub fn run(args: &EvalArgs) -> Result<(), Error> {
     let robot = args.robot.load()?;
-    let json = match (args.elastic.load(&robot, &args.robot.robot)?, args.backend) {
+    let elastic = args.elastic.load(&robot, &args.robot.robot)?;
+    if elastic.is_some() {
+        args.params.refuse("eval", ELASTIC_PARAMS)?;
+    }
+    if args.backend == Backend::Generated {
+        args.params.refuse(
+            "eval",
+            "--backend generated builds the robot file's crate; write the identified model's crate with `resgen \
+             generate --params` or evaluate it with the runtime backend",
+        )?;
+    }
+    if let Some(model) = args.params.path() {
+        eprintln!(
+            "resgen eval: the identified model of {}: tau, g, M, C, c and the kinetic energy are determined by its \
+             base parameters; the potential energy only up to a constant",
+            model.display()
+        );
+    }
+    let robot = args.params.apply(robot)?;
+    let json = match (elastic, args.backend) {
         (Some(elastic), Backend::Runtime) => elastic_json(&elastic, args, &args.samples)?,
         (Some(elastic), Backend::Generated) => elastic_generated_json(&elastic, args)?,
         (None, Backend::Runtime) => runtime_json(&robot, &args.samples)?,
@@ -62,6 +86,10 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
     };
     print_stdout(&json)
 }
+
+/// Why `--params` does not apply to elastic joints (shared by the subcommands).
+pub const ELASTIC_PARAMS: &str = "the identified model is of rigid joints (the logs' link-side torques); drop \
+     --params, or the elastic joints (--elastic, a DH table's stiffness rows)";
 
 /// `resgen eval --elastic`: the rigid and the elastic quantities of every state, as one line of JSON.
 ///

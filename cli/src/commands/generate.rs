@@ -22,7 +22,7 @@ use resgen_runtime::Robot;
 use resgen_runtime::spatial::Real;
 
 use crate::error::Error;
-use crate::robot::{ElasticArgs, RobotArgs};
+use crate::robot::{ElasticArgs, ParamsArgs, RobotArgs};
 use resgen_runtime::model::elastic::{ElasticModel, ElasticRobot};
 
 /// Arguments of `resgen generate`.
@@ -56,6 +56,11 @@ pub struct GenerateArgs {
     /// Of the rigid model (not with --elastic); it enlarges the crate.
     #[arg(long, conflicts_with = "elastic")]
     pub regressor: bool,
+    /// The identified model: the crate's constants are its equivalent standard parameters and
+    /// friction (the header names the file); its M, S, g, τ, p, β and friction are the identified
+    /// model's, its per-link masses and inertias mean nothing.
+    #[command(flatten)]
+    pub params: ParamsArgs,
 }
 
 /// `resgen generate`: checks the output directory, loads the robot (warnings on stderr), writes
@@ -65,11 +70,15 @@ pub struct GenerateArgs {
 /// As [`check_out_dir`] and [`summary`].
 pub fn run(args: &GenerateArgs) -> Result<(), Error> {
     check_out_dir(&args.out, &args.robot.robot, args.force)?;
-    if let Some(sidecar) = &args.elastic.elastic {
-        check_out_dir(&args.out, sidecar, args.force)?;
+    for input in [args.elastic.elastic.as_deref(), args.params.path()].into_iter().flatten() {
+        check_out_dir(&args.out, input, args.force)?;
     }
     let robot = args.robot.load()?;
     let elastic = args.elastic.load(&robot, &args.robot.robot)?;
+    if elastic.is_some() {
+        args.params.refuse("generate", crate::commands::eval::ELASTIC_PARAMS)?;
+    }
+    let robot = args.params.apply(robot)?;
     let mut source = label(&args.robot.robot, &args.robot.locks);
     if let Some(sidecar) = &args.elastic.elastic {
         source.push_str(&format!(" --elastic {}", sidecar.display().to_string().replace('\\', "/")));
@@ -79,6 +88,9 @@ pub fn run(args: &GenerateArgs) -> Result<(), Error> {
     }
     if args.regressor {
         source.push_str(" --regressor");
+    }
+    if let Some(model) = args.params.path() {
+        source.push_str(&format!(" --params {}", file_label(model)));
     }
     let elastic = elastic.as_ref().map(|e| (e, args.elastic.model()));
     let regressor = args.regressor.then(RegressorOptions::default);
@@ -207,12 +219,18 @@ fn check_package(name: &str) -> Result<(), Error> {
 /// The header label of the crate: the robot file as given when relative (so that the checked-in
 /// crates name `robots/panda.urdf`), else its file name, followed by the locks.
 pub fn label(robot_file: &Path, locks: &[(String, Real)]) -> String {
-    let file = if robot_file.is_relative() {
-        robot_file.to_string_lossy().into_owned()
+    source_label(&file_label(robot_file), locks)
+}
+
+/// An input file as a header names it: as given when relative, else its file name (no absolute
+/// paths in generated files), with `/` separators.
+pub fn file_label(path: &Path) -> String {
+    let file = if path.is_relative() {
+        path.to_string_lossy().into_owned()
     } else {
-        robot_file.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default()
+        path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default()
     };
-    source_label(&file, locks)
+    file.replace('\\', "/")
 }
 
 /// What [`write_crate`] did.

@@ -5,5 +5,6 @@ pub mod compare;
 pub mod detect;
 pub mod eval;
 pub mod generate;
+pub mod identify;
 pub mod info;
 pub mod simulate;

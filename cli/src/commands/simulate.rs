@@ -11,10 +11,10 @@ use resgen_runtime::io::log::Log;
 use resgen_runtime::io::scenario;
 use resgen_runtime::model::RobotBuilder;
 use resgen_runtime::model::elastic::{ElasticModel, ElasticRobot};
-use resgen_runtime::sim::{Sample, Scenario, simulate, simulate_elastic, with_model_error};
+use resgen_runtime::sim::{Sample, Scenario, ScenarioError, simulate, simulate_elastic, with_model_error};
 
 use crate::error::Error;
-use crate::robot::{ElasticArgs, RobotArgs};
+use crate::robot::{ElasticArgs, ParamsArgs, RobotArgs};
 
 /// Arguments of `resgen simulate`.
 #[derive(Debug, Args)]
@@ -39,6 +39,12 @@ pub struct SimulateArgs {
     /// (controller: motor-side PD + gravity compensation).
     #[command(flatten)]
     pub elastic: ElasticArgs,
+    /// The identified model: the plant (and the controller's model) get its base parameters and
+    /// friction. Its inertia matrix must stay positive definite along the run (the run stops with
+    /// an error where it does not); `[model_error]` is refused (it perturbs per-link masses and
+    /// centres of mass, which the base parameters do not determine).
+    #[command(flatten)]
+    pub params: ParamsArgs,
 }
 
 /// `resgen simulate`: loads the robot (warnings on stderr), simulates the scenario, writes the log
@@ -53,16 +59,21 @@ pub fn run(args: &SimulateArgs) -> Result<(), Error> {
             ("the robot file", Some(&args.robot.robot)),
             ("--scenario", Some(&args.scenario)),
             ("--elastic", args.elastic.elastic.as_deref()),
+            ("--params", args.params.path()),
         ],
         &[("--out", Some(&args.out)), ("--truth", args.truth.as_deref())],
     )?;
     let (description, robot) = args.robot.load_with_description()?;
     let (log, truth) = match args.elastic.load(&robot, &args.robot.robot)? {
         Some(elastic) => {
+            args.params.refuse("simulate", crate::commands::eval::ELASTIC_PARAMS)?;
             let model = args.elastic.model();
             simulate_elastic_files(&elastic, model, &description, &args.scenario, !args.no_velocity)?
         }
-        None => simulate_files(&robot, &description, &args.scenario, !args.no_velocity)?,
+        None => {
+            let robot = args.params.apply(robot)?;
+            simulate_files(&robot, &description, &args.scenario, !args.no_velocity, args.params.path())?
+        }
     };
     write(&args.out, &log)?;
     if let Some(path) = &args.truth {
@@ -79,21 +90,37 @@ fn write(path: &Path, text: &str) -> Result<(), Error> {
 
 /// Simulates; returns the log CSV and the ground-truth CSV
 /// (`t,tau_ext1..n,tau_fault1..n,contact` with `contact` the 1-based link in contact, 0 for none).
+/// `identified` is the model file `robot` got its parameters from (`--params`), if any.
 ///
 /// # Errors
 /// When the scenario file cannot be read or does not fit the robot, the controller's perturbed
-/// model cannot be built, or the simulation fails.
+/// model cannot be built (or is asked for with an identified model), or the simulation fails
+/// (with an identified model, an inertia matrix that is not positive definite says so).
 pub fn simulate_files(
     robot: &Robot,
     description: &RobotBuilder,
     scenario_path: &Path,
     with_velocity: bool,
+    identified: Option<&Path>,
 ) -> Result<(String, String), Error> {
     let sf = scenario::read(scenario_path, robot)?;
-    let failed = |source| Error::Simulate { scenario: scenario_path.to_path_buf(), source };
-    let controller_model = match sf.model_error {
-        Some(m) => with_model_error(description, m.min, m.max, m.seed).map_err(failed)?,
-        None => robot.clone(),
+    let failed = |source| match (identified, source) {
+        (Some(model), source @ ScenarioError::SingularInertia { .. }) => {
+            Error::IdentifiedInertia { scenario: scenario_path.to_path_buf(), model: model.to_path_buf(), source }
+        }
+        (_, source) => Error::Simulate { scenario: scenario_path.to_path_buf(), source },
+    };
+    let controller_model = match (sf.model_error, identified) {
+        (Some(_), Some(model)) => {
+            return Err(Error::ParamsUnsupported {
+                command: "simulate",
+                model: model.to_path_buf(),
+                why: "the scenario's [model_error] perturbs the links' masses, centres of mass and inertias, which \
+                      the identified base parameters do not determine; drop [model_error] or --params",
+            });
+        }
+        (Some(m), None) => with_model_error(description, m.min, m.max, m.seed).map_err(failed)?,
+        (None, _) => robot.clone(),
     };
     let samples = simulate(robot, &controller_model, &sf.scenario).map_err(failed)?;
     let log = Log::from_samples(&samples, with_velocity);

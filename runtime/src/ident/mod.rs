@@ -37,6 +37,7 @@
 //! | [`base`] | base parameters: independent columns, regrouping `π_b = π_1 + K π_2`, expressions, the base regressor |
 //! | [`friction`] | step 1 of seed 002 (Mronga et al., IROS 2016, §II-D): viscous and Coulomb friction per joint from constant-velocity runs |
 //! | [`estimate`] | step 2 (seed 002, eqs. (14)–(19)): the base parameters by weighted least squares on the friction-corrected torques, or friction and base parameters together; standard deviations, condition number, fit |
+//! | [`identify`] | the pipeline from logged joint data: derivatives, decimation, the stacked base regressor, two-step (alternating with the friction) or one-step, validation fit |
 //!
 //! The estimators take plain matrices (the stacked regressor, the torques, the velocities),
 //! independent of how the regressor was computed.
@@ -44,6 +45,7 @@
 pub mod base;
 pub mod estimate;
 pub mod friction;
+pub mod identify;
 pub mod params;
 pub mod regressor;
 

@@ -2,6 +2,10 @@
 //! (SI units; the `qd` columns may be absent), the format of `DESIGN.md` ("Logs for offline
 //! detection").
 //!
+//! An optional group `qdd1..qddn` (joint accelerations) may follow the `qd` columns (or the `q`
+//! columns when `qd` is absent): `resgen identify` uses measured or exactly known accelerations
+//! instead of differentiating the velocities; the other commands ignore it.
+//!
 //! Logs of elastic-joint robots (`resgen simulate --elastic`) have optional groups of columns after
 //! those: `theta1..thetan` (motor positions through the gear), `thetad1..thetadn` (motor
 //! velocities) and `tauJ1..tauJn` (measured joint torques), in this order, each group with all `n`
@@ -22,6 +26,8 @@ pub struct Log {
     pub q: Vec<Vec<Real>>,
     /// Joint velocities per sample, when the log has them.
     pub qd: Option<Vec<Vec<Real>>>,
+    /// Joint accelerations per sample, when the log has them (the optional `qdd` columns).
+    pub qdd: Option<Vec<Vec<Real>>>,
     /// Motor torques per sample.
     pub tau: Vec<Vec<Real>>,
     /// Motor positions `θ` per sample (elastic joints), when the log has them.
@@ -33,8 +39,8 @@ pub struct Log {
 }
 
 /// The column groups of a log, in their order: prefix as written, whether it may be absent.
-const GROUPS: [(&str, bool); 6] =
-    [("q", false), ("qd", true), ("tau", false), ("theta", true), ("thetad", true), ("tauJ", true)];
+const GROUPS: [(&str, bool); 7] =
+    [("q", false), ("qd", true), ("qdd", true), ("tau", false), ("theta", true), ("thetad", true), ("tauJ", true)];
 
 /// Why a log could not be read.
 #[derive(Debug, thiserror::Error)]
@@ -74,6 +80,7 @@ impl Log {
             t: samples.iter().map(|s| s.t).collect(),
             q: samples.iter().map(|s| s.q.clone()).collect(),
             qd: with_velocity.then(|| samples.iter().map(|s| s.qd.clone()).collect()),
+            qdd: None,
             tau: samples.iter().map(|s| s.tau.clone()).collect(),
             theta: motor(|e| &e.theta),
             thetad: if with_velocity { motor(|e| &e.thetad) } else { None },
@@ -82,10 +89,11 @@ impl Log {
     }
 
     /// The groups of columns after `t`, in order, with their values when the log has them.
-    fn groups(&self) -> [(&'static str, Option<&Vec<Vec<Real>>>); 6] {
+    fn groups(&self) -> [(&'static str, Option<&Vec<Vec<Real>>>); 7] {
         [
             ("q", Some(&self.q)),
             ("qd", self.qd.as_ref()),
+            ("qdd", self.qdd.as_ref()),
             ("tau", Some(&self.tau)),
             ("theta", self.theta.as_ref()),
             ("thetad", self.thetad.as_ref()),
@@ -121,7 +129,7 @@ impl Log {
     /// Parses CSV text for a robot with `n` joints (`file` names the source in errors).
     ///
     /// # Errors
-    /// A header that is not `t,q1..qn[,qd1..qdn],tau1..taun[,theta1..thetan][,thetad1..thetadn]
+    /// A header that is not `t,q1..qn[,qd1..qdn][,qdd1..qddn],tau1..taun[,theta1..thetan][,thetad1..thetadn]
     /// [,tauJ1..tauJn]` (a partial optional group names its missing column), a row with the wrong
     /// number of fields, a field that is not a finite number, or times that do not increase. A
     /// leading byte-order mark is skipped.
@@ -206,7 +214,7 @@ struct Parser<'f> {
     cols: Vec<String>,
     header: String,
     t: Vec<Real>,
-    values: [Option<Vec<Vec<Real>>>; 6],
+    values: [Option<Vec<Vec<Real>>>; 7],
 }
 
 impl<'f> Parser<'f> {
@@ -263,11 +271,11 @@ impl<'f> Parser<'f> {
         if self.t.is_empty() {
             return Err(Self::fmt(self.file, 1, "the log has a header but no samples".into()));
         }
-        let [q, qd, tau, theta, thetad, tau_j] = self.values;
+        let [q, qd, qdd, tau, theta, thetad, tau_j] = self.values;
         let (Some(q), Some(tau)) = (q, tau) else {
             return Err(Self::fmt(self.file, 1, mismatch(&self.header, self.n)));
         };
-        Ok(Log { t: self.t, q, qd, tau, theta, thetad, tau_j })
+        Ok(Log { t: self.t, q, qd, qdd, tau, theta, thetad, tau_j })
     }
 }
 
@@ -275,8 +283,9 @@ impl<'f> Parser<'f> {
 fn mismatch(header: &str, n: usize) -> String {
     let names = |p: &str| (1..=n).map(|i| format!(",{p}{i}")).collect::<String>();
     format!(
-        "header `{}` does not match the robot's {n} joints; expected `t{}{}{}` (or without the qd columns), \
-         optionally followed by the elastic joints' theta1..theta{n}, thetad1..thetad{n}, tauJ1..tauJ{n}",
+        "header `{}` does not match the robot's {n} joints; expected `t{}{}{}` (or without the qd columns, \
+         optionally with qdd1..qdd{n} before the tau columns), optionally followed by the elastic joints' \
+         theta1..theta{n}, thetad1..thetad{n}, tauJ1..tauJ{n}",
         header.trim(),
         names("q"),
         names("qd"),
@@ -287,17 +296,17 @@ fn mismatch(header: &str, n: usize) -> String {
 /// Which of [`GROUPS`] the lower-cased header `cols` has for `n` joints. `Err(None)`: the
 /// mandatory columns do not fit (the caller says what is expected); `Err(Some(m))`: a partial
 /// optional group or an unknown column, `m` says which.
-fn header_groups(cols: &[String], n: usize) -> Result<[bool; 6], Option<String>> {
+fn header_groups(cols: &[String], n: usize) -> Result<[bool; 7], Option<String>> {
     if cols.first().map(String::as_str) != Some("t") {
         return Err(None);
     }
     if n == 0 {
         // No joints: every group is empty, the rigid ones count as present (as `t` alone reads).
-        return if cols.len() == 1 { Ok([true, true, true, false, false, false]) } else { Err(None) };
+        return if cols.len() == 1 { Ok([true, true, false, true, false, false, false]) } else { Err(None) };
     }
     // The column's name without its joint number.
     let prefix = |c: &str| c.trim_end_matches(|ch: char| ch.is_ascii_digit()).to_string();
-    let mut present = [false; 6];
+    let mut present = [false; 7];
     let mut at = 1;
     for (g, (p, optional)) in GROUPS.iter().enumerate() {
         let lower = p.to_ascii_lowercase();
@@ -324,8 +333,8 @@ fn header_groups(cols: &[String], n: usize) -> Result<[bool; 6], Option<String>>
     match cols.get(at) {
         None => Ok(present),
         Some(c) if GROUPS.iter().any(|(p, opt)| *opt && prefix(c) == p.to_ascii_lowercase()) => Err(Some(format!(
-            "column `{c}` is out of place or repeated: the optional columns come after tau1..tau{n}, in the order \
-             qd (before tau), theta, thetad, tauJ, each group once"
+            "column `{c}` is out of place or repeated: the optional columns come in the order qd, qdd (both \
+             before tau), then after tau1..tau{n} theta, thetad, tauJ, each group once"
         ))),
         Some(_) => Err(None),
     }
@@ -364,11 +373,35 @@ mod tests {
         assert_eq!((empty.len(), empty.to_csv().as_str()), (2, "t\n0\n0.001\n"));
     }
 
+    #[test]
+    fn accelerations_round_trip_with_or_without_velocities() {
+        let mut log = Log {
+            t: vec![0.0, 0.001],
+            q: vec![vec![0.1, 0.2], vec![0.1000001, 0.2]],
+            qd: Some(vec![vec![0.0, 1.0], vec![0.5, -1.0]]),
+            qdd: Some(vec![vec![2.0, -3.0], vec![0.25, 4.0]]),
+            tau: vec![vec![1.5, -2.0], vec![1.25, 3.0]],
+            ..Log::default()
+        };
+        let text = log.to_csv();
+        assert!(text.starts_with("t,q1,q2,qd1,qd2,qdd1,qdd2,tau1,tau2\n"), "{text}");
+        assert_eq!(Log::parse(&text, "x.csv", 2).unwrap(), log);
+        log.qd = None;
+        let text = log.to_csv();
+        assert!(text.starts_with("t,q1,q2,qdd1,qdd2,tau1,tau2\n"), "{text}");
+        assert_eq!(Log::parse(&text, "x.csv", 2).unwrap(), log);
+        let e = Log::parse("t,q1,q2,qdd1,tau1,tau2\n0,1,1,1,1,1\n", "x.csv", 2).unwrap_err().to_string();
+        assert!(e.contains("`qdd2` is missing"), "{e}");
+        let e = Log::parse("t,q1,q2,tau1,tau2,qdd1,qdd2\n0,1,1,1,1,1,1\n", "x.csv", 2).unwrap_err().to_string();
+        assert!(e.contains("`qdd1` is out of place"), "{e}");
+    }
+
     fn elastic_log() -> Log {
         Log {
             t: vec![0.0, 0.001],
             q: vec![vec![0.1, 0.2], vec![0.1000001, 0.2]],
             qd: Some(vec![vec![0.0, 1.0], vec![0.5, -1.0]]),
+            qdd: None,
             tau: vec![vec![1.5, -2.0], vec![1.25, 3.0]],
             theta: Some(vec![vec![0.11, 0.19], vec![0.1100002, 0.19]]),
             thetad: Some(vec![vec![0.01, 1.1], vec![0.6, -0.9]]),

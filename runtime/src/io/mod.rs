@@ -1,8 +1,10 @@
 //! Files of the runtime: joint logs (CSV, the format of README.md, "Collision detection on logged data"), simulation scenarios
-//! (TOML, JSON) and calibrated velocity thresholds (JSON, [`calibration`]). The dependency runs
+//! (TOML, JSON), calibrated velocity thresholds (JSON, [`calibration`]) and identified models (JSON,
+//! [`identified_model`]). The dependency runs
 //! one way: `io` reads into and writes from the simulator's and the observers' types
 //! ([`crate::sim`], [`crate::observers`]), which know nothing of files.
 
 pub mod calibration;
+pub mod identified_model;
 pub mod log;
 pub mod scenario;

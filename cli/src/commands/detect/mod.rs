@@ -15,7 +15,7 @@ use resgen_runtime::spatial::Real;
 
 use crate::error::Error;
 use crate::output::print_stdout;
-use crate::robot::{ElasticArgs, RobotArgs};
+use crate::robot::{ElasticArgs, ParamsArgs, RobotArgs};
 use crate::values::positive;
 use resgen_runtime::detect::elastic::{best_source, detect_elastic};
 use resgen_runtime::dynamics::elastic::RuntimeElasticDynamics;
@@ -65,7 +65,7 @@ pub struct DetectArgs {
     /// Report actuator faults (one-to-one isolation) instead of link collisions.
     #[arg(long)]
     pub faults: bool,
-    /// Subtract the robot file's friction model: true or false (default: whichever makes the
+    /// Subtract the robot file's (or --params model's) friction model: true or false (default: whichever makes the
     /// log's residuals smaller).
     #[arg(long, value_name = "BOOL", conflicts_with = "no_friction")]
     pub friction: Option<bool>,
@@ -95,6 +95,10 @@ pub struct DetectArgs {
     /// else stiffness.
     #[arg(long, value_enum)]
     pub residual: Option<ResidualArg>,
+    /// The identified model: the residuals, thresholds, isolation and contact estimates run on
+    /// its base parameters and friction.
+    #[command(flatten)]
+    pub params: ParamsArgs,
 }
 
 /// The elastic residual of `resgen detect --residual` (seed 000).
@@ -174,6 +178,7 @@ pub fn run(args: &DetectArgs) -> Result<(), Error> {
             ("the robot file", Some(&args.robot.robot)),
             ("--log", Some(&args.log)),
             ("--calibration", args.calibration.as_deref()),
+            ("--params", args.params.path()),
         ],
         &[("--residuals", args.residuals.as_deref()), ("--plot", args.plot.as_deref())],
     )?;
@@ -185,6 +190,10 @@ pub fn run(args: &DetectArgs) -> Result<(), Error> {
     }
     let robot = args.robot.load()?;
     let elastic = args.elastic.load(&robot, &args.robot.robot)?;
+    if elastic.is_some() {
+        args.params.refuse("detect", crate::commands::eval::ELASTIC_PARAMS)?;
+    }
+    let robot = args.params.apply(robot)?;
     if elastic.is_none() && args.residual.is_some() {
         return Err(Error::ElasticModelOfRigid { robot: args.robot.robot.clone() });
     }
