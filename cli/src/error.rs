@@ -647,7 +647,7 @@ pub enum Error {
         model: PathBuf,
         /// The simulator's error.
         #[source]
-        source: ScenarioError,
+        source: Box<ScenarioError>,
     },
     /// `--params` where the identified model does not apply.
     #[error("resgen {command} --params {}: {why}", model.display())]

@@ -113,14 +113,14 @@ pub struct ParamsArgs {
     /// friction replace the robot file's masses, inertias and friction (the kinematics stay the
     /// robot file's, which must be the robot the model was identified on). Not --param, which sets
     /// a symbolic parameter of a .par file.
-    #[arg(long = "params", value_name = "MODEL.json")]
-    pub params: Option<PathBuf>,
+    #[arg(id = "model", long = "params", value_name = "MODEL.json")]
+    pub model: Option<PathBuf>,
 }
 
 impl ParamsArgs {
     /// The model file, if given.
     pub fn path(&self) -> Option<&Path> {
-        self.params.as_deref()
+        self.model.as_deref()
     }
 
     /// `robot` with the identified model of `--params` when given
@@ -130,7 +130,7 @@ impl ParamsArgs {
     /// # Errors
     /// When the model file cannot be read or parsed, or belongs to another robot.
     pub fn apply(&self, robot: Robot) -> Result<Robot, Error> {
-        let Some(path) = &self.params else { return Ok(robot) };
+        let Some(path) = &self.model else { return Ok(robot) };
         let model = resgen_runtime::io::identified_model::ModelFile::read(path)?;
         let applied = model.apply(&robot, &path.display().to_string())?;
         for w in &applied.warnings {
@@ -144,7 +144,7 @@ impl ParamsArgs {
     /// # Errors
     /// [`Error::ParamsUnsupported`] when `--params` is given.
     pub fn refuse(&self, command: &'static str, why: &'static str) -> Result<(), Error> {
-        match &self.params {
+        match &self.model {
             Some(path) => Err(Error::ParamsUnsupported { command, model: path.clone(), why }),
             None => Ok(()),
         }

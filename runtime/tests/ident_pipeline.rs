@@ -130,7 +130,7 @@ fn multisine(truth: &Robot, duration: Real, dt: Real, fraction: Real, seed: u64)
             (0..3)
                 .map(|k| {
                     let f = 0.1 + 0.2 * k as Real + 0.06 * i as Real + rng.uniform(0.0, 0.03);
-                    (fraction * r[i].1 / 3.0, 2.0 * std::f64::consts::PI * f, rng.uniform(0.0, 6.28))
+                    (fraction * r[i].1 / 3.0, 2.0 * std::f64::consts::PI * f, rng.uniform(0.0, std::f64::consts::TAU))
                 })
                 .collect()
         })
@@ -495,7 +495,7 @@ fn a_model_file_round_trips_and_applies_to_its_robot_only() {
 
     // Another robot, the same robot with other locks, or other kinematics: refused by name.
     let other = |robot: &Robot| match back.apply(robot, "model.json") {
-        Err(ModelFileError::OtherRobot { mismatch, .. }) => mismatch,
+        Err(ModelFileError::OtherRobot { mismatch, .. }) => *mismatch,
         other => panic!("expected OtherRobot, got {other:?}"),
     };
     assert!(matches!(other(&robot("ur5.urdf", &[])), RobotMismatch::Name { .. }));
@@ -507,13 +507,13 @@ fn a_model_file_round_trips_and_applies_to_its_robot_only() {
     longer.robot.joints[3].xyz[0] += 0.01;
     assert!(matches!(
         longer.apply(&nominal, "model.json"),
-        Err(ModelFileError::OtherRobot { mismatch: RobotMismatch::Joint { what: "placement", .. }, .. })
+        Err(ModelFileError::OtherRobot { mismatch, .. }) if matches!(*mismatch, RobotMismatch::Joint { what: "placement", .. })
     ));
     let mut regrouped = back.clone();
     regrouped.base_parameters[0].expression.push_str(" + 0.5*M7");
     assert!(matches!(
         regrouped.apply(&nominal, "model.json"),
-        Err(ModelFileError::OtherRobot { mismatch: RobotMismatch::BaseParameters { .. }, .. })
+        Err(ModelFileError::OtherRobot { mismatch, .. }) if matches!(*mismatch, RobotMismatch::BaseParameters { .. })
     ));
 
     // A negative friction estimate is used as 0, with a warning.

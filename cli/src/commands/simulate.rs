@@ -105,9 +105,11 @@ pub fn simulate_files(
 ) -> Result<(String, String), Error> {
     let sf = scenario::read(scenario_path, robot)?;
     let failed = |source| match (identified, source) {
-        (Some(model), source @ ScenarioError::SingularInertia { .. }) => {
-            Error::IdentifiedInertia { scenario: scenario_path.to_path_buf(), model: model.to_path_buf(), source }
-        }
+        (Some(model), source @ ScenarioError::SingularInertia { .. }) => Error::IdentifiedInertia {
+            scenario: scenario_path.to_path_buf(),
+            model: model.to_path_buf(),
+            source: Box::new(source),
+        },
         (_, source) => Error::Simulate { scenario: scenario_path.to_path_buf(), source },
     };
     let controller_model = match (sf.model_error, identified) {

@@ -51,14 +51,14 @@
 //! 4. **Stack** `F = [Y_b(q_k, q̇_k, q̈_k)]` (`N n × b`, sample-major, [`regressor`] restricted to
 //!    the independent columns, so `Y_b π_b` is the rigid-body torque) and `b = [τ_k]`.
 //! 5. **Friction and base parameters.**
-//!    * [`Method::TwoStep`]: friction per joint from the friction record ([`identify_friction`]),
+//!    * Two steps ([`Method::TwoStep`]): friction per joint from the friction record ([`identify_friction`]),
 //!      its rigid-body torque removed with the robot's own (prior) model `Y_b π_b,0`, then the
 //!      base parameters by [`identify_two_step`]. The friction record's rigid-body torque is then
 //!      recomputed with the identified `π̂_b` and both steps repeated, until no friction
 //!      parameter moves by more than 10⁻³ of its standard deviation (or 10⁻¹⁰ of its value), at
 //!      most [`IdentifyOptions::friction_passes`] times: the seed removes the rigid-body torque
 //!      with a prior model; alternating removes the prior model's error from the friction.
-//!    * [`Method::OneStep`]: [`identify_one_step`].
+//!    * One step ([`Method::OneStep`]): [`identify_one_step`].
 //! 6. **Fit** on the identification record (the estimator's) and on a validation record (the
 //!    same processing, [`estimate::fit`](super::estimate::fit) of the whole model
 //!    `Y_b π̂_b + FV q̇ + FS sgn q̇`).

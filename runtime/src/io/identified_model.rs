@@ -379,7 +379,7 @@ pub enum ModelFileError {
         /// The model's `--lock`/`--param` options, formatted.
         options: String,
         /// What differs.
-        mismatch: RobotMismatch,
+        mismatch: Box<RobotMismatch>,
     },
     /// The robot's base parameters cannot be computed, or the parameters not applied.
     #[error("{file}: {source}")]
@@ -723,7 +723,7 @@ impl ModelFile {
         let layout = Layout { bodies: r.bodies };
         for (k, e) in self.base_parameters.iter().enumerate() {
             if let Err(problem) = parse_expression(&e.expression, &layout) {
-                return bad(&format!("base_parameters[{k}].expression"), problem);
+                return bad(&format!("base_parameters[{k}].expression"), problem.to_string());
             }
         }
         Ok(())
@@ -781,7 +781,7 @@ impl ModelFile {
             robot: r.name.clone(),
             source_file: r.source.clone(),
             options,
-            mismatch,
+            mismatch: Box::new(mismatch),
         }
     }
 
@@ -866,31 +866,49 @@ impl Layout {
     }
 }
 
+/// Why a base parameter's expression does not read.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+enum ExpressionProblem {
+    #[error("is empty")]
+    Empty,
+    #[error("`{name}` is not an inertial parameter name in \"{text}\"")]
+    Name { name: String, text: String },
+    #[error("expected + or - before `{token}` in \"{text}\"")]
+    Operator { token: String, text: String },
+    #[error("ends after `{token}` in \"{text}\"")]
+    Ends { token: String, text: String },
+    #[error("`{value}` is not a finite number in \"{text}\"")]
+    Number { value: String, text: String },
+}
+
 /// An expression `NAME [± c*NAME | ± NAME]…` as `(column, coefficient)` terms, as
 /// [`BaseParameters::expressions`] writes them.
-fn parse_expression(text: &str, layout: &Layout) -> Result<Vec<(usize, Real)>, String> {
+fn parse_expression(text: &str, layout: &Layout) -> Result<Vec<(usize, Real)>, ExpressionProblem> {
     let mut tokens = text.split_whitespace();
-    let name =
-        |s: &str| layout.index_of(s).ok_or_else(|| format!("`{s}` is not an inertial parameter name in \"{text}\""));
-    let first = tokens.next().ok_or_else(|| "is empty".to_string())?;
+    let name = |s: &str| {
+        layout.index_of(s).ok_or_else(|| ExpressionProblem::Name { name: s.to_string(), text: text.to_string() })
+    };
+    let first = tokens.next().ok_or(ExpressionProblem::Empty)?;
     let mut terms = vec![(name(first)?, 1.0)];
     while let Some(op) = tokens.next() {
         let sign = match op {
             "+" => 1.0,
             "-" => -1.0,
-            _ => return Err(format!("expected + or - before `{op}` in \"{text}\"")),
+            _ => return Err(ExpressionProblem::Operator { token: op.to_string(), text: text.to_string() }),
         };
-        let term = tokens.next().ok_or_else(|| format!("ends after `{op}` in \"{text}\""))?;
+        let term =
+            tokens.next().ok_or_else(|| ExpressionProblem::Ends { token: op.to_string(), text: text.to_string() })?;
         let (coefficient, parameter) = match term.split_once('*') {
             Some((c, p)) => {
-                let c: Real = c.parse().map_err(|_| format!("`{c}` is not a number in \"{text}\""))?;
+                let number = || ExpressionProblem::Number { value: c.to_string(), text: text.to_string() };
+                let c: Real = c.parse().map_err(|_| number())?;
+                if !c.is_finite() {
+                    return Err(number());
+                }
                 (c, p)
             }
             None => (1.0, term),
         };
-        if !coefficient.is_finite() {
-            return Err(format!("a coefficient is not finite in \"{text}\""));
-        }
         terms.push((name(parameter)?, sign * coefficient));
     }
     Ok(terms)
