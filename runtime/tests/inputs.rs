@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use resgen_runtime::eval::Samples;
 use resgen_runtime::input::Kind;
 use resgen_runtime::io::calibration;
+use resgen_runtime::io::identified_model::ModelFile;
 use resgen_runtime::io::log::Log;
 use resgen_runtime::io::scenario;
 use resgen_runtime::parse::{LoadOptions, dh, load, par, urdf};
@@ -44,6 +45,7 @@ fn readers() -> Vec<(&'static str, Reader)> {
         ("joint log", Box::new(move |p: &Path| Log::read(p, 2).map(drop).map_err(|e| err(&e)))),
         ("thresholds file", Box::new(move |p: &Path| calibration::read(p).map(drop).map_err(|e| err(&e)))),
         ("scenario file", Box::new(move |p: &Path| scenario::read(p, &pendulum()).map(drop).map_err(|e| err(&e)))),
+        ("model file", Box::new(move |p: &Path| ModelFile::read(p).map(drop).map_err(|e| err(&e)))),
     ]
 }
 
@@ -65,7 +67,7 @@ fn assert_refused(path: &Path, found: &str) {
 #[test]
 fn a_fifo_is_refused_by_every_reader_without_blocking() {
     let dir = scratch("fifo");
-    for name in ["robot.urdf", "robot.toml", "robot.par", "log.csv", "thresholds.json", "scenario.toml"] {
+    for name in ["robot.urdf", "robot.toml", "robot.par", "log.csv", "thresholds.json", "scenario.toml", "model.json"] {
         let path = dir.join(name);
         let made = std::process::Command::new("mkfifo").arg(&path).status().is_ok_and(|s| s.success());
         assert!(made, "mkfifo {}", path.display());
@@ -101,6 +103,7 @@ fn files_over_the_limit_are_refused_with_the_limit() {
     let cases = [
         ("robot.urdf", Kind::Robot, 64, "robot file", "check that the path names the right file"),
         ("thresholds.json", Kind::Thresholds, 64, "thresholds file", "check that the path names the right file"),
+        ("model.json", Kind::Model, 64, "model file", "check that the path names the right file"),
     ];
     for (name, kind, mib, what, fix) in cases {
         let path = dir.join(name);
@@ -108,6 +111,7 @@ fn files_over_the_limit_are_refused_with_the_limit() {
         std::fs::File::create(&path).and_then(|f| f.set_len(kind.limit() + 1)).expect("sparse file");
         let e = match kind {
             Kind::Robot => load(&path, &LoadOptions::default()).map(drop).map_err(|e| e.to_string()),
+            Kind::Model => ModelFile::read(&path).map(drop).map_err(|e| e.to_string()),
             _ => calibration::read(&path).map(drop).map_err(|e| e.to_string()),
         }
         .expect_err("refused");

@@ -217,7 +217,12 @@ fn report(robot: &Robot, identified: &Identified, model: &ModelFile, args: &Iden
         } else {
             String::new()
         },
-        if args.decimate > 1 { format!(", every {}th", args.decimate) } else { String::new() },
+        if args.decimate > 1 { format!(", every {}th", args.decimate) } else { String::new() }
+            + &if p.reversals > 0 {
+                format!(", {} near velocity reversals left out", p.reversals)
+            } else {
+                String::new()
+            },
         identified.torque_timing.name(),
         if identified.timing_chosen { ", the better fit" } else { "" },
         number(model.condition_number),

@@ -158,6 +158,8 @@ pub struct LogProcessing {
     pub samples: usize,
     /// Samples used.
     pub used: usize,
+    /// Samples left out because a joint reverses within their derivative window.
+    pub reversals: usize,
     /// `logged` or `differentiated`.
     pub qd: String,
     /// `logged` or `differentiated`.
@@ -482,6 +484,7 @@ fn log_processing(log: &str, p: &Processing) -> LogProcessing {
         log: log.to_string(),
         samples: p.samples,
         used: p.used,
+        reversals: p.reversals,
         qd: how(p.qd_differentiated),
         qdd: how(p.qdd_differentiated),
     }
