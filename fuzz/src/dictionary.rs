@@ -224,6 +224,8 @@ pub const LOG: &[&str] = &[
     "t,q1,q2,tau1,tau2\n",
     "t,q1,q2,qd1,qd2,tau1,tau2\n",
     "t,q1,qd1,tau1\n",
+    "t,q1,qd1,qdd1,tau1\n",
+    ",qdd3",
     ",q3",
     ",qd3",
     ",tau3",
@@ -363,4 +365,26 @@ pub const CALIBRATION: &[&str] = &[
     ":",
     "null",
     "\"",
+];
+
+/// Identified models (`MODEL.json`).
+pub const MODEL: &[&str] = &[
+    "\"format\": \"resgen-identified-model\"",
+    "\"version\": 1",
+    "\"method\": \"two-step\"",
+    "\"method\": \"one-step\"",
+    "\"parameter_set\": \"inertial\"",
+    "\"independent_columns\": [",
+    "\"base_parameter_count\": ",
+    "\"expression\": \"ZZ1 + 0.25*M2 - YY2\"",
+    "\"relative_std\": null",
+    "\"parent\": null",
+    "\"joint\": \"joint1\"",
+    "\"viscous\": -0.5",
+    "\"kind\": \"prismatic\"",
+    "\"name\": \"2dof_planar\"",
+    "\"gravity\": [0.0, 0.0, -9.81]",
+    "\"validation\": null",
+    "1e308",
+    "-0.0",
 ];

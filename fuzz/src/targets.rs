@@ -2,7 +2,8 @@
 //! reader (as UTF-8 text, invalid sequences replaced, since every reader takes text) and, when the
 //! reader accepts them, to what consumes its result: the robot readers build the [`Robot`] and
 //! evaluate its dynamics at one state, the log and thresholds readers write the result back and
-//! check that it reads the same, the samples reader evaluates the states on a robot.
+//! check that it reads the same, the samples reader evaluates the states on a robot, the model
+//! reader writes an accepted model back and applies it to the robot it names.
 //!
 //! A target panics only on a bug: a panic of a reader, or a failed round trip. What it returns is
 //! the outcome's *signature* (the error message with numbers and quoted names blanked, or `ok` with
@@ -13,6 +14,7 @@ use std::sync::OnceLock;
 
 use resgen_runtime::eval::{Samples, State, evaluate, report};
 use resgen_runtime::io::calibration;
+use resgen_runtime::io::identified_model::ModelFile;
 use resgen_runtime::io::log::Log;
 use resgen_runtime::io::scenario;
 use resgen_runtime::parse::{dh, par, urdf};
@@ -61,6 +63,12 @@ pub const TARGETS: &[Target] = &[
         what: "calibrated thresholds files (JSON)",
         run: calibration_target,
         dictionary: dictionary::CALIBRATION,
+    },
+    Target {
+        name: "model",
+        what: "identified models (MODEL.json of resgen identify)",
+        run: model_target,
+        dictionary: dictionary::MODEL,
     },
 ];
 
@@ -278,6 +286,29 @@ fn calibration_target(bytes: &[u8]) -> String {
     format!("ok joints {}", th.joints().len().min(8))
 }
 
+/// An accepted model is written and read back the same, and applied to the double pendulum (a
+/// model of another robot is an error); an applied model's robot evaluates its dynamics.
+fn model_target(bytes: &[u8]) -> String {
+    let model = match ModelFile::parse(&text(bytes), "fuzz.json") {
+        Ok(m) => m,
+        Err(e) => return signature(&e.to_string()),
+    };
+    let json = model.to_json_string("fuzz.json").expect("an accepted model serializes");
+    let back = ModelFile::parse(&json, "fuzz-round-trip.json");
+    assert_eq!(back.as_ref().ok(), Some(&model), "a model reads back the same: {back:?}");
+    match model.apply(double_pendulum(), "fuzz.json") {
+        Ok(applied) => {
+            let robot = &applied.robot;
+            let mut data = Data::new(robot);
+            let (q, qd) = (vec![0.3; robot.dof()], vec![-0.5; robot.dof()]);
+            let tau = resgen_runtime::algorithms::rnea::rnea(robot, &mut data, &q, &qd, &qd).expect("right lengths");
+            assert_eq!(tau.len(), robot.dof(), "one torque per joint");
+            format!("ok warnings {}", applied.warnings.len().min(4))
+        }
+        Err(e) => signature(&e.to_string()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -305,5 +336,7 @@ mod tests {
         assert_eq!((target("samples").expect("samples").run)(samples), "ok 1");
         let scenario = include_bytes!("../../robots/scenarios/panda_collision.toml");
         assert!((target("scenario-toml").expect("toml").run)(scenario).starts_with("ok contacts 1"));
+        let model = include_bytes!("../corpus/model/double_pendulum.json");
+        assert!((target("model").expect("model").run)(model).starts_with("ok warnings"));
     }
 }
