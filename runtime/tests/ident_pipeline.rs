@@ -247,7 +247,7 @@ fn noise_free_logs_recover_the_base_parameters_and_the_friction() {
 
     // Two steps: friction from constant-velocity runs (the nominal model's rigid-body torque
     // removed first, then the identified one's), then the base parameters.
-    let runs = constant_velocity_runs(&truth, &[0.2, 0.5, 0.9], 0.8, 3.0, 2e-3);
+    let runs = constant_velocity_runs(&truth, &[0.2, 0.5, 0.9], 0.8, 3.0, 4e-3);
     let options = IdentifyOptions { method: Method::TwoStep, ..sampled() };
     let two = identify(&nominal, &excite.record(true, true), Some(&runs.record(true, true)), None, &options).unwrap();
     let error = relative_error(&two.base_values(), &want);
