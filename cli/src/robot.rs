@@ -24,7 +24,8 @@ pub struct RobotArgs {
     #[arg(long = "lock", value_name = "NAME=VALUE", value_parser = parse_assignment)]
     pub locks: Vec<(String, Real)>,
     /// Value of a symbolic parameter of an openSYMORO .par file (a length, a mass of the
-    /// description). Repeatable. Not the identified parameters: those are --params MODEL.json.
+    /// description). Repeatable. (Identified dynamic parameters are --params MODEL.json, on the
+    /// commands that take it.)
     #[arg(long = "param", value_name = "NAME=VALUE", value_parser = parse_assignment)]
     pub params: Vec<(String, Real)>,
 }
