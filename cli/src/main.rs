@@ -21,6 +21,10 @@
 //! * `resgen excite ROBOT_FILE --out TRAJ.csv` writes an optimized excitation trajectory for
 //!   identification, or with `--friction-runs` the constant-velocity runs of the friction step
 //!   (see [`commands::excite`]).
+//! * `resgen identify ROBOT_FILE --log EXCITE.csv [--friction-log FRICTION.csv] --out MODEL.json`
+//!   identifies the base parameters and friction (see [`commands::identify`]); `eval`, `detect`,
+//!   `calibrate`, `simulate` and `generate` take `--params MODEL.json` to run on that model
+//!   ([`robot::ParamsArgs`]).
 //!
 //! The work is done by `resgen-runtime` and `resgen-codegen`; this binary only parses arguments,
 //! reads and checks the inputs, and formats the outputs. Each subcommand's module owns its
@@ -42,7 +46,7 @@ use std::process::ExitCode;
 use clap::error::ErrorKind;
 use clap::{CommandFactory, Parser, Subcommand};
 
-use crate::commands::{calibrate, compare, detect, eval, excite, generate, info, simulate};
+use crate::commands::{calibrate, compare, detect, eval, excite, generate, identify, info, simulate};
 use crate::error::Error;
 
 /// Turns robot descriptions into dynamics for model-based collision and fault detection.
@@ -73,6 +77,8 @@ enum Command {
     Calibrate(calibrate::CalibrateArgs),
     /// Write an excitation trajectory for identification (or the friction runs) and its report.
     Excite(excite::ExciteArgs),
+    /// Identify the base parameters and friction from logged runs; writes MODEL.json for --params.
+    Identify(identify::IdentifyArgs),
 }
 
 impl Command {
@@ -87,6 +93,7 @@ impl Command {
             Command::Detect(args) => ("detect", &args.robot),
             Command::Calibrate(args) => ("calibrate", &args.robot),
             Command::Excite(args) => ("excite", &args.robot),
+            Command::Identify(args) => ("identify", &args.robot),
         }
     }
 }
@@ -116,6 +123,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Detect(args) => detect::run(&args),
         Command::Calibrate(args) => calibrate::run(&args),
         Command::Excite(args) => excite::run(&args),
+        Command::Identify(args) => identify::run(&args),
     }
 }
 

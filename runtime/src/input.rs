@@ -14,6 +14,7 @@
 //! | trajectory file (CSV) | 256 MiB |
 //! | scenario file (TOML, JSON) | 16 MiB |
 //! | thresholds file (JSON) | 64 MiB |
+//! | identified model (`MODEL.json`) | 64 MiB |
 //!
 //! Text readers also accept a leading UTF-8 byte-order mark (as written by some Windows editors):
 //! [`strip_bom`] removes it before parsing.
@@ -39,6 +40,8 @@ pub enum Kind {
     Trajectory,
     /// Calibrated velocity thresholds (JSON).
     Thresholds,
+    /// An identified dynamic model (`MODEL.json` of `resgen identify`).
+    Model,
 }
 
 const MIB: u64 = 1 << 20;
@@ -47,7 +50,7 @@ impl Kind {
     /// The largest file of this kind that is read, in bytes (the table of the [module docs](self)).
     pub const fn limit(self) -> u64 {
         match self {
-            Kind::Robot | Kind::Thresholds => 64 * MIB,
+            Kind::Robot | Kind::Thresholds | Kind::Model => 64 * MIB,
             Kind::Log => 1024 * MIB,
             Kind::Samples | Kind::Reference | Kind::Trajectory => 256 * MIB,
             Kind::Scenario => 16 * MIB,
@@ -64,6 +67,7 @@ impl Kind {
             Kind::Scenario => "scenario file",
             Kind::Trajectory => "trajectory file",
             Kind::Thresholds => "thresholds file",
+            Kind::Model => "model file",
         }
     }
 
@@ -73,7 +77,7 @@ impl Kind {
             Kind::Log => "split the log into shorter ones",
             Kind::Samples | Kind::Reference => "split the states over several files",
             Kind::Trajectory => "sample the trajectory less densely or split it",
-            Kind::Robot | Kind::Scenario | Kind::Thresholds => "check that the path names the right file",
+            Kind::Robot | Kind::Scenario | Kind::Thresholds | Kind::Model => "check that the path names the right file",
         }
     }
 }

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use resgen_runtime::eval::Samples;
 use resgen_runtime::input::Kind;
 use resgen_runtime::io::calibration;
+use resgen_runtime::io::identified_model::ModelFile;
 use resgen_runtime::io::log::Log;
 use resgen_runtime::io::scenario;
 use resgen_runtime::io::trajectory;
@@ -46,6 +47,7 @@ fn readers() -> Vec<(&'static str, Reader)> {
         ("thresholds file", Box::new(move |p: &Path| calibration::read(p).map(drop).map_err(|e| err(&e)))),
         ("scenario file", Box::new(move |p: &Path| scenario::read(p, &pendulum()).map(drop).map_err(|e| err(&e)))),
         ("trajectory file", Box::new(move |p: &Path| trajectory::read(p, 2).map(drop).map_err(|e| err(&e)))),
+        ("model file", Box::new(move |p: &Path| ModelFile::read(p).map(drop).map_err(|e| err(&e)))),
     ]
 }
 
@@ -67,7 +69,7 @@ fn assert_refused(path: &Path, found: &str) {
 #[test]
 fn a_fifo_is_refused_by_every_reader_without_blocking() {
     let dir = scratch("fifo");
-    for name in ["robot.urdf", "robot.toml", "robot.par", "log.csv", "thresholds.json", "scenario.toml"] {
+    for name in ["robot.urdf", "robot.toml", "robot.par", "log.csv", "thresholds.json", "scenario.toml", "model.json"] {
         let path = dir.join(name);
         let made = std::process::Command::new("mkfifo").arg(&path).status().is_ok_and(|s| s.success());
         assert!(made, "mkfifo {}", path.display());
@@ -104,6 +106,7 @@ fn files_over_the_limit_are_refused_with_the_limit() {
         ("robot.urdf", Kind::Robot, 64, "robot file", "check that the path names the right file"),
         ("thresholds.json", Kind::Thresholds, 64, "thresholds file", "check that the path names the right file"),
         ("excite.csv", Kind::Trajectory, 256, "trajectory file", "sample the trajectory less densely or split it"),
+        ("model.json", Kind::Model, 64, "model file", "check that the path names the right file"),
     ];
     for (name, kind, mib, what, fix) in cases {
         let path = dir.join(name);
@@ -112,6 +115,7 @@ fn files_over_the_limit_are_refused_with_the_limit() {
         let e = match kind {
             Kind::Robot => load(&path, &LoadOptions::default()).map(drop).map_err(|e| e.to_string()),
             Kind::Trajectory => trajectory::read(&path, 2).map(drop).map_err(|e| e.to_string()),
+            Kind::Model => ModelFile::read(&path).map(drop).map_err(|e| e.to_string()),
             _ => calibration::read(&path).map(drop).map_err(|e| e.to_string()),
         }
         .expect_err("refused");

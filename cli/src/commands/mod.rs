@@ -6,5 +6,6 @@ pub mod detect;
 pub mod eval;
 pub mod excite;
 pub mod generate;
+pub mod identify;
 pub mod info;
 pub mod simulate;

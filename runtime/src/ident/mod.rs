@@ -39,6 +39,7 @@
 //! | [`friction`] | step 1 of seed 002 (Vorndamme et al., IROS 2016, §II-D): viscous and Coulomb friction per joint from constant-velocity runs |
 //! | [`excitation`] | trajectories for identification: optimized finite Fourier series within the joint limits, at rest at `t = 0` (Swevers et al. 1997), and the constant-velocity runs of the friction step |
 //! | [`estimate`] | step 2 (seed 002, eqs. (14)–(19)): the base parameters by weighted least squares on the friction-corrected torques, or friction and base parameters together; standard deviations, condition number, fit |
+//! | [`identify`] | the pipeline from logged joint data: derivatives, decimation, the stacked base regressor, two-step (alternating with the friction) or one-step, validation fit |
 //!
 //! The estimators take plain matrices (the stacked regressor, the torques, the velocities),
 //! independent of how the regressor was computed.
@@ -47,6 +48,7 @@ pub mod base;
 pub mod estimate;
 pub mod excitation;
 pub mod friction;
+pub mod identify;
 pub mod params;
 pub mod regressor;
 
