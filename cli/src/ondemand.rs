@@ -220,11 +220,17 @@ impl Fnv {
 }
 
 /// The cache key of a robot file with its load options: hex of a hash of the file's name and bytes,
-/// the locks, the parameters and the resgen version.
+/// the locks, the parameters, the elastic part, the identified model file (`--params`) and the
+/// resgen version.
 ///
 /// # Errors
-/// When the file cannot be read.
-pub fn cache_key(robot_file: &Path, options: &LoadOptions, elastic: Option<&ElasticBuild>) -> Result<String, Error> {
+/// When a file cannot be read.
+pub fn cache_key(
+    robot_file: &Path,
+    options: &LoadOptions,
+    elastic: Option<&ElasticBuild>,
+    model_file: Option<&Path>,
+) -> Result<String, Error> {
     let bytes =
         std::fs::read(robot_file).map_err(|source| Error::CacheKey { path: robot_file.to_path_buf(), source })?;
     let mut h = Fnv::new();
@@ -244,6 +250,10 @@ pub fn cache_key(robot_file: &Path, options: &LoadOptions, elastic: Option<&Elas
                 std::fs::read(sidecar).map_err(|source| Error::CacheKey { path: sidecar.to_path_buf(), source })?;
             h.field(&bytes);
         }
+    }
+    if let Some(model) = model_file {
+        let bytes = std::fs::read(model).map_err(|source| Error::CacheKey { path: model.to_path_buf(), source })?;
+        h.field(b"identified model").field(&bytes);
     }
     Ok(format!("{:016x}", h.0))
 }
@@ -279,7 +289,8 @@ fn cargo() -> PathBuf {
 }
 
 /// Generates (write-if-changed) and builds the evaluation program of `robot`, loaded from
-/// `robot_file` with `options`.
+/// `robot_file` with `options` (and made the identified model of `model_file`, `--params`, when
+/// given).
 ///
 /// # Errors
 /// When the cache directory cannot be written, cargo cannot be run, or the build fails (the message
@@ -289,9 +300,10 @@ pub fn build(
     robot_file: &Path,
     options: &LoadOptions,
     elastic: Option<&ElasticBuild>,
+    model_file: Option<&Path>,
 ) -> Result<Program, Error> {
     let root = workspace_root()?.join("target").join("resgen-eval");
-    let key = cache_key(robot_file, options, elastic)?;
+    let key = cache_key(robot_file, options, elastic, model_file)?;
     let dir = root.join(format!("{}-{key}", resgen_codegen::emit::ident::crate_name(robot.name())));
     let robot_dir = dir.join("robot");
     let eval_dir = dir.join("eval");
@@ -445,16 +457,17 @@ mod tests {
         let lock2 = LoadOptions { locks: vec![("joint2".into(), 0.5)], params: vec![] };
         let param = LoadOptions { locks: vec![], params: vec![("joint2".into(), 0.0)] };
         let keys: Vec<String> =
-            [&none, &lock, &lock2, &param].iter().map(|o| cache_key(file, o, None).expect("key")).collect();
+            [&none, &lock, &lock2, &param].iter().map(|o| cache_key(file, o, None, None).expect("key")).collect();
         for (i, a) in keys.iter().enumerate() {
             assert_eq!(a.len(), 16);
             for b in &keys[i + 1..] {
                 assert_ne!(a, b);
             }
         }
-        assert_eq!(cache_key(file, &none, None).ok(), cache_key(file, &none, None).ok());
+        assert_eq!(cache_key(file, &none, None, None).ok(), cache_key(file, &none, None, None).ok());
         assert!(
-            cache_key(Path::new("no/such/file.urdf"), &none, None).is_err_and(|e| e.to_string().contains("file.urdf"))
+            cache_key(Path::new("no/such/file.urdf"), &none, None, None)
+                .is_err_and(|e| e.to_string().contains("file.urdf"))
         );
     }
 }

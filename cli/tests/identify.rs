@@ -459,8 +459,7 @@ fn a_model_is_refused_for_another_robot_and_where_it_does_not_apply() {
         &resgen(&["eval", UR5, "--lock", "wrist_3_joint=0", "--params", s(&model), "--samples", s(&samples_path)]),
         &["was identified on robot \"ur5\"", "moving joints"],
     );
-    // Where the model does not apply: elastic joints, the generated backend, a perturbed
-    // controller model.
+    // Where the model does not apply: elastic joints, a perturbed controller model.
     fails(
         &resgen(&[
             "eval",
@@ -474,10 +473,40 @@ fn a_model_is_refused_for_another_robot_and_where_it_does_not_apply() {
         ]),
         &["--params", "rigid joints"],
     );
-    fails(
-        &resgen(&["eval", UR5, "--params", s(&model), "--backend", "generated", "--samples", s(&samples_path)]),
-        &["resgen generate --params"],
-    );
+    // The generated backend builds the identified model's crate and agrees with the runtime.
+    let six = setup.path("six.json");
+    std::fs::write(
+        &six,
+        r#"{"samples":[{"q":[0.1,-1.0,1.2,-0.4,0.3,0.2],"qd":[0.5,-0.2,0.3,0.1,-0.4,0.6],"qdd":[1,-2,0.5,3,-1,2]}]}"#,
+    )
+    .unwrap();
+    let report = |backend: &str| -> serde_json::Value {
+        let out = resgen(&["eval", UR5, "--params", s(&model), "--backend", backend, "--samples", s(&six)]);
+        ok(&out);
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let (runtime, generated) = (report("runtime"), report("generated"));
+    for key in ["tau", "g", "M"] {
+        let flat = |v: &serde_json::Value| -> Vec<f64> {
+            let x = &v["samples"][0][key];
+            match x.as_array().and_then(|a| a.first()).and_then(|f| f.as_array()) {
+                Some(_) => x
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .flat_map(|r| r.as_array().unwrap().iter())
+                    .map(|v| v.as_f64().unwrap())
+                    .collect(),
+                None => x.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect(),
+            }
+        };
+        let (a, b) = (flat(&runtime), flat(&generated));
+        assert_eq!(a.len(), b.len(), "{key}");
+        assert!(!a.is_empty(), "{key}");
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() <= 1e-9 * (1.0 + y.abs()), "{key}: runtime {x} vs generated {y}");
+        }
+    }
     let scenario = setup.path("scenario.toml");
     std::fs::write(&scenario, "duration = 0.2\n[model_error]\nmin = 0.1\nmax = 0.2\nseed = 1\n").unwrap();
     let log = setup.path("sim.csv");

@@ -306,7 +306,7 @@ pub fn compare_backends(
     })?;
 
     let runtime = report(robot, &all).map_err(Error::Runtime)?;
-    let program = crate::ondemand::build(robot, robot_file, options, None)?;
+    let program = crate::ondemand::build(robot, robot_file, options, None, None)?;
     let json = program.run(&all)?;
     crate::commands::eval::check_generated(&json, robot, all.samples.len(), "compare")?;
     let generated: Report = serde_json::from_str(&json).map_err(Error::GeneratedReport)?;
