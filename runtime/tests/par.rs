@@ -372,9 +372,9 @@ fn expressions_comments_and_old_spellings() {
     let e = err(&base.replace("alpha = {0,0}", "alpha = {0,0}\nAlpha = {0,0}"));
     assert!(e.contains("given twice"), "{e}");
     // Unknown keys and passive joints are warnings.
-    let r = parse(&base.replace("mu = {1,1}", "mu = {1,0}\neta = {0,0}")).unwrap();
+    let r = parse(&base.replace("mu = {1,1}", "mu = {1,0}\nfoo = {0,0}")).unwrap();
     let w: Vec<String> = r.warnings().iter().map(|w| w.to_string()).collect();
-    assert!(w.iter().any(|w| w.contains("key eta") && w.contains("unknown")), "{w:?}");
+    assert!(w.iter().any(|w| w.contains("key foo") && w.contains("unknown")), "{w:?}");
     assert!(w.iter().any(|w| w.contains("\"th2\"") && w.contains("passive")), "{w:?}");
     // Missing optional keys default with a warning.
     let r = parse(&base.replace("gamma = {0,0}\n", "").replace("IA = {0,0}\n", "")).unwrap();
@@ -525,4 +525,47 @@ fn latin1_files_are_read_with_a_warning() {
     std::fs::write(&path, utf8.as_bytes()).unwrap();
     let r = load(&path, &LoadOptions::default()).unwrap();
     assert!(r.warnings().iter().all(|w| !w.message.contains("Latin-1")));
+}
+
+#[test]
+fn flexible_joints_become_elastic_joints() {
+    use resgen_runtime::model::elastic::ElasticRobot;
+    let base = fixture("planar2r.par");
+    let flexible = base
+        .replace("IA = {0,0}", "IA = {0.05,0.02}")
+        .replace("FV = {0,0}", "FV = {0.3,0.1}")
+        .replace("mu = {1,1}", "mu = {1,1}\neta = {1,1}\nk = {500,300}");
+    let r = parse(&flexible).unwrap();
+    assert!(r.warnings().is_empty(), "{:?}", r.warnings());
+    // The motor is behind the spring: no rotor inertia or friction on the link side.
+    assert!(r.joints().iter().all(|j| j.drive.rotor_inertia == 0.0 && j.drive.viscous_friction == 0.0));
+    let params = r.elastic_params();
+    assert_eq!(params.len(), 2);
+    assert_eq!((params[0].0.as_str(), params[0].1.stiffness), ("th1", 500.0));
+    assert_eq!(
+        (params[1].1.stiffness, params[1].1.rotor_inertia, params[1].1.motor_viscous_friction),
+        (300.0, 0.02, 0.1)
+    );
+    let elastic = ElasticRobot::from_robot(&r).unwrap().expect("elastic");
+    assert_eq!((elastic.motor_inertia(0), elastic.motor_inertia(1)), (0.05, 0.02));
+    // The link side is the rigid 2R with the same inertial parameters.
+    assert_same_dynamics(elastic.robot(), &parse(&base).unwrap(), 5, 3, 1e-15);
+    // eta = 0 everywhere is the rigid robot, with its IA on the joints.
+    let rigid = parse(
+        &base.replace("IA = {0,0}", "IA = {0.05,0.02}").replace("mu = {1,1}", "mu = {1,1}\neta = {0,0}\nk = {0,0}"),
+    )
+    .unwrap();
+    assert!(rigid.elastic_params().is_empty());
+    assert_eq!(rigid.joints()[0].drive.rotor_inertia, 0.05);
+    // Errors name the key and index.
+    for (edit, says) in [
+        ("eta = {1,1}", "no key k"),
+        ("eta = {1,1}\nk = {500,0}", "key k, index 2"),
+        ("eta = {2,0}\nk = {1,1}", "key eta, index 1"),
+        ("eta = {1,0}\nk = {500,0}", "every moving joint elastic"),
+        ("eta = {1}\nk = {1}", "NJ = 2"),
+    ] {
+        let e = err(&base.replace("mu = {1,1}", &format!("mu = {{1,1}}\n{edit}")));
+        assert!(e.contains(says), "{edit}: {e}");
+    }
 }

@@ -10,6 +10,7 @@ use super::read::Reader;
 use super::table::{BaseKeys, Table};
 use crate::ModelError;
 use crate::error::Warning;
+use crate::model::elastic::ElasticJoint;
 use crate::model::{ChildOrder, Drive, JointKind, JointSpec, JointSpecKind, LinkSpec, RobotBuilder};
 use crate::parse::common::homogeneous;
 use crate::spatial::{Inertia, Mat3, Real, Transform, Vec3, rot_x, rot_z};
@@ -35,6 +36,24 @@ pub(super) fn lower(
     b.warnings = warnings;
     links(r, t, &mut b)?;
     joints(t, &names, &mut b);
+    let moving = (0..t.sizes.n).filter(|&j| t.frames.sigma[j] != 2).count();
+    if !b.elastic.is_empty() && b.elastic.len() != moving {
+        let rigid: Vec<&str> = (0..t.sizes.n)
+            .filter(|&j| t.frames.sigma[j] != 2 && !b.elastic.iter().any(|(n, _)| *n == names[j]))
+            .map(|j| names[j].as_str())
+            .collect();
+        return Err(r.invalid(
+            "key eta",
+            format!(
+                "{} joint(s) are flexible (eta = 1) and {} rigid ({}): resgen's elastic-joint model makes every moving \
+                 joint elastic",
+                b.elastic.len(),
+                rigid.len(),
+                rigid.join(", ")
+            ),
+            "give the rigid joints eta = 1 with a large stiffness k (a stiff spring), or set every eta to 0",
+        ));
+    }
     Ok(b)
 }
 
@@ -185,6 +204,25 @@ fn joints(t: &Table, names: &[String], b: &mut RobotBuilder) {
             .compose(&tz(rz_));
         js.axis = Vec3::z() * f.vars[j].symbol.as_ref().map_or(1.0, |s| s.1);
         let (ia, fv, fs) = (t.inertial.col("IA", j), t.inertial.col("FV", j), t.inertial.col("FS", j));
+        let flexible = t.inertial.flexible.get(j).copied().flatten();
+        if let (Some(k), JointSpecKind::Moving(_)) = (flexible, kind) {
+            // openSYMORO's flexible joint: the motor (inertia IA, friction FV and FS) drives the
+            // link through a spring of stiffness k; the elastic-joint model with a gear ratio of 1.
+            let mut e = ElasticJoint::new(k);
+            e.rotor_inertia = ia;
+            e.motor_viscous_friction = fv;
+            e.motor_coulomb_friction = fs;
+            b.elastic.push((names[j].clone(), e));
+            js.drive = Drive { actuated: f.mu[j] != 0, ..Drive::default() };
+            b.joint(js);
+            continue;
+        }
+        if flexible.is_some() {
+            b.warnings.push(Warning {
+                element: format!("link {}", j + 1),
+                message: "eta = 1 for a fixed frame (sigma = 2): not a joint, so not flexible; ignored".into(),
+            });
+        }
         if kind == JointSpecKind::Fixed {
             if ia != 0.0 || fv != 0.0 || fs != 0.0 {
                 b.warnings.push(Warning {

@@ -18,6 +18,9 @@ pub(super) const INERTIA_KEYS: [&str; 10] = ["XX", "XY", "XZ", "YY", "YZ", "ZZ",
 pub(super) const DRIVE_KEYS: [&str; 3] = ["IA", "FV", "FS"];
 /// Keys of per-link external wrenches (`NL` values), ignored.
 pub(super) const WRENCH_KEYS: [&str; 6] = ["FX", "FY", "FZ", "CX", "CY", "CZ"];
+/// Keys of per-joint flexibility (`NJ` values): `eta` (1: the joint is flexible) and its
+/// stiffness `k`.
+pub(super) const FLEX_KEYS: [&str; 2] = ["eta", "k"];
 /// Keys of per-joint symbol names (`NJ` values), ignored.
 pub(super) const JOINT_KEYS: [&str; 3] = ["QP", "QDP", "GAM"];
 /// Base velocity and acceleration keys (3 values each, must be zero).
@@ -48,6 +51,7 @@ fn is_known_key(key: &str) -> bool {
         .chain(&DRIVE_KEYS)
         .chain(&WRENCH_KEYS)
         .chain(&JOINT_KEYS)
+        .chain(&FLEX_KEYS)
         .chain(&BASE_KEYS)
         .chain(&SCALAR_KEYS)
         .chain(&["G", "Z"])

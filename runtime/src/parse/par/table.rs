@@ -265,6 +265,8 @@ pub(super) struct Inertial {
     columns: BTreeMap<&'static str, Vec<Real>>,
     /// `KEY = value at index i` for every non-zero external force or moment.
     pub(super) wrench_notes: Vec<String>,
+    /// Per joint (`NJ` values): its stiffness `k` when `eta = 1` (a flexible joint).
+    pub(super) flexible: Vec<Option<Real>>,
 }
 
 impl Inertial {
@@ -293,7 +295,50 @@ fn inertial(r: &mut Reader, n: usize, nj: usize) -> Result<Inertial, ModelError>
     for key in JOINT_KEYS {
         r.list(key, nj, "NJ")?;
     }
-    Ok(Inertial { columns, wrench_notes })
+    let flexible = flexibility(r, nj)?;
+    Ok(Inertial { columns, wrench_notes, flexible })
+}
+
+/// `eta` and `k` (openSYMORO's flexible joints, `NJ` values each): `eta_j` is 0 or 1, and a
+/// flexible joint needs a stiffness `k_j > 0`; absent keys mean rigid joints (no warning: older
+/// files do not write them).
+fn flexibility(r: &mut Reader, nj: usize) -> Result<Vec<Option<Real>>, ModelError> {
+    let Some(eta) = r.list("eta", nj, "NJ")?.cloned() else {
+        return Ok(vec![None; nj]);
+    };
+    let k = r.list("k", nj, "NJ")?.cloned();
+    let mut out = Vec::with_capacity(nj);
+    for (j, item) in eta.items.iter().enumerate() {
+        match r.integer(&eta.key, j + 1, item)? {
+            0 => out.push(None),
+            1 => {
+                let Some(k) = &k else {
+                    return Err(r.invalid(
+                        element(&eta.key, j + 1),
+                        "the joint is flexible (eta = 1) but the file has no key k",
+                        format!("give k = {{…}} with the stiffness of every flexible joint ({nj} values)"),
+                    ));
+                };
+                let stiffness = r.number(&k.key, j + 1, &k.items[j]);
+                if !(stiffness.is_finite() && stiffness > 0.0) {
+                    return Err(r.invalid(
+                        element(&k.key, j + 1),
+                        format!("{stiffness} is not a stiffness of a flexible joint (eta = 1)"),
+                        "give a finite stiffness > 0 (N·m/rad, or N/m for a prismatic joint)",
+                    ));
+                }
+                out.push(Some(stiffness));
+            }
+            v => {
+                return Err(r.invalid(
+                    element(&eta.key, j + 1),
+                    format!("{v} is not a flexibility flag"),
+                    "use 0 (rigid) or 1 (flexible, with its stiffness in k)",
+                ));
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// The base keys that were given.
