@@ -23,6 +23,12 @@ use serde_json::Value;
 
 use crate::output::{OutputProblem, number};
 
+mod mismatch;
+mod state;
+
+pub use mismatch::Mismatch;
+pub use state::StateError;
+
 /// The samples file format, for error messages.
 pub const SAMPLES_FORMAT: &str = r#"{"samples":[{"q":[..],"qd":[..],"qdd":[..]}, ..]}"#;
 
@@ -667,68 +673,5 @@ pub enum Error {
         model: PathBuf,
         /// Why, and what to do instead.
         why: &'static str,
-    },
-}
-
-/// Why a state of a samples (or reference) file does not fit the robot.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum StateError {
-    /// A vector has another length than the robot's degrees of freedom: a samples file of another
-    /// robot (or other `--lock`s).
-    #[error(
-        "samples[{sample}].{vector} has {len} values, expected {dof}: robot \"{robot}\" has {dof} degrees of freedom \
-         (joints in q order: {})",
-        if joints.is_empty() { "none".to_string() } else { joints.join(", ") }
-    )]
-    Length {
-        /// The state (0-based).
-        sample: usize,
-        /// `q`, `qd` or `qdd`.
-        vector: &'static str,
-        /// Its length.
-        len: usize,
-        /// The robot's degrees of freedom.
-        dof: usize,
-        /// The robot's name.
-        robot: String,
-        /// The robot's joints, in q order.
-        joints: Vec<String>,
-    },
-    /// A value is not finite (only reachable from code: JSON cannot hold NaN or ∞).
-    #[error("samples[{sample}].{vector}[{index}] = {value} is not finite")]
-    NotFinite {
-        /// The state (0-based).
-        sample: usize,
-        /// `q`, `qd` or `qdd`.
-        vector: &'static str,
-        /// The entry (0-based).
-        index: usize,
-        /// Its value.
-        value: f64,
-    },
-}
-
-/// Why two reports compared by `resgen compare` cannot be compared entry by entry.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum Mismatch {
-    /// The values of a quantity have different shapes, or some are missing.
-    #[error("{what}: shapes differ or values are missing: {got} vs {want}")]
-    Shape {
-        /// The quantity (`samples[3].M`).
-        what: String,
-        /// The compared value.
-        got: Value,
-        /// The value it is compared with.
-        want: Value,
-    },
-    /// A report has no pose or Jacobian of a frame.
-    #[error("samples[{sample}]: no {quantity} of frame \"{frame}\"")]
-    MissingFrame {
-        /// The state (0-based).
-        sample: usize,
-        /// `fk` or `jacobian`.
-        quantity: &'static str,
-        /// The frame.
-        frame: String,
     },
 }
