@@ -569,3 +569,19 @@ fn flexible_joints_become_elastic_joints() {
         assert!(e.contains(says), "{edit}: {e}");
     }
 }
+
+#[test]
+fn a_joint_slot_with_a_parameter_names_the_parameter_not_the_joint_variable() {
+    let base = fixture("planar2r.par");
+    let e = err(&base.replace("theta = {th1,th2}", "theta = {th1,-a + th2}"));
+    assert!(e.contains("key theta, index 2") && e.contains("`th2` is the joint variable"), "{e}");
+    assert!(e.contains("--param a=VALUE") && !e.contains("--param th2"), "{e}");
+    // Without a symbol named after the frame, the hint does not guess.
+    let e = err(&base.replace("theta = {th1,th2}", "theta = {th1,-a + b}"));
+    assert!(e.contains("keep the joint variable symbolic") && !e.contains("is the joint variable"), "{e}");
+    // And with a value for the parameter the slot is the joint variable plus an offset.
+    let r =
+        par::from_str(&base.replace("theta = {th1,th2}", "theta = {th1,-a + th2}"), "t.par", &params(&[("a", 0.25)]))
+            .unwrap();
+    assert_eq!(r.joint_index("th2"), Some(1));
+}

@@ -242,7 +242,8 @@ fn joints(t: &Table, names: &[String], b: &mut RobotBuilder) {
                 b.warnings.push(Warning {
                     element: format!("joint \"{}\"", names[j]),
                     message: format!(
-                        "passive (mu = 0, frame {}): a degree of freedom without an actuator, its torque is always zero",
+                        "passive (mu = 0, frame {}): no actuator drives it, so the observers and the simulator give it \
+                         no motor torque (eval still reports the torque its motion takes)",
                         j + 1
                     ),
                 });

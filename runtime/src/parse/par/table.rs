@@ -244,7 +244,26 @@ fn joint_var(file: &str, key: &str, index: usize, item: &Item) -> Result<JointVa
         )),
         terms => {
             let names: Vec<String> = terms.iter().map(|t| format!("`{}`", t.0)).collect();
-            let params: Vec<String> = terms.iter().skip(1).map(|t| format!("--param {}=VALUE", t.0)).collect();
+            // The joint variable is the symbol named after the frame (`th2`, `q3`, `r3`: its name
+            // ends with the frame number) when exactly one is; the others need values.
+            let numbered: Vec<usize> = (0..terms.len())
+                .filter(|&i| {
+                    let n = &terms[i].0;
+                    n.strip_suffix(&index.to_string())
+                        .is_some_and(|stem| !stem.is_empty() && !stem.ends_with(|c: char| c.is_ascii_digit()))
+                })
+                .collect();
+            let fix = match numbered.as_slice() {
+                [var] => {
+                    let params: Vec<String> = (0..terms.len())
+                        .filter(|i| i != var)
+                        .map(|i| format!("--param {}=VALUE", terms[i].0))
+                        .collect();
+                    format!("`{}` is the joint variable; give the others values: {}", terms[*var].0, params.join(" "))
+                }
+                _ => "keep the joint variable symbolic and give every other symbol a value with --param NAME=VALUE"
+                    .to_string(),
+            };
             Err(ModelError::invalid(
                 file,
                 element(key, index),
@@ -253,7 +272,7 @@ fn joint_var(file: &str, key: &str, index: usize, item: &Item) -> Result<JointVa
                     item.text,
                     names.join(", ")
                 ),
-                format!("give the others values, e.g. {}", params.join(" ")),
+                fix,
             ))
         }
     }
