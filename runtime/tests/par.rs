@@ -585,3 +585,22 @@ fn a_joint_slot_with_a_parameter_names_the_parameter_not_the_joint_variable() {
             .unwrap();
     assert_eq!(r.joint_index("th2"), Some(1));
 }
+
+#[test]
+fn the_floating_base_hint_leads_to_a_file_that_loads() {
+    let base = fixture("planar2r.par");
+    // openSYMORO's floating-base form: every per-link list starts with the base (link 0).
+    let keys = ["XX", "XY", "XZ", "YY", "YZ", "ZZ", "MX", "MY", "MZ", "M", "IA", "FV", "FS"];
+    let mut floating = base.replace("Type = 0", "Type = 0\nis_floating = 1");
+    for k in keys {
+        floating = floating.replace(&format!("\n{k} = {{"), &format!("\n{k} = {{0.5,"));
+    }
+    let e = err(&floating);
+    assert!(e.contains("is_floating = 0") && e.contains("delete the first value of every per-link list"), "{e}");
+    // Doing what it says gives the fixed-base robot.
+    let mut fixed = floating.replace("is_floating = 1", "is_floating = 0");
+    for k in keys {
+        fixed = fixed.replace(&format!("\n{k} = {{0.5,"), &format!("\n{k} = {{"));
+    }
+    assert_same_dynamics(&parse(&fixed).unwrap(), &parse(&base).unwrap(), 3, 4, 0.0);
+}

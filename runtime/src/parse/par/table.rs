@@ -101,7 +101,10 @@ fn sizes(r: &Reader) -> Result<Sizes, ModelError> {
             return Err(r.invalid(
                 format!("key {key}"),
                 "a floating or mobile base is not supported: resgen models fixed-base robots only",
-                format!("set {key} = 0 (frame 0 is then fixed in the world, placed by Z)"),
+                "to model the robot with its base fixed in the world (placed by Z), set is_floating = 0 and \
+                 is_mobile = 0 and delete the first value of every per-link list (XX … M, IA, FV, FS, FX … CZ): \
+                 with a floating base openSYMORO writes NL + 1 of them, the first for the base (link 0), whose \
+                 motion resgen does not model",
             ));
         }
     }
