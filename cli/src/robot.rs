@@ -28,6 +28,11 @@ pub struct RobotArgs {
     /// commands that take it.)
     #[arg(long = "param", value_name = "NAME=VALUE", value_parser = parse_assignment)]
     pub params: Vec<(String, Real)>,
+    /// A file of symbolic parameter values for a .par file: one `NAME = VALUE` line each (`#`
+    /// comments allowed), as many as the file needs; --param adds to it (a name in both is an
+    /// error).
+    #[arg(long = "param-file", value_name = "FILE")]
+    pub param_file: Option<PathBuf>,
 }
 
 impl RobotArgs {
@@ -51,9 +56,29 @@ impl RobotArgs {
         Ok(())
     }
 
-    /// The locks and parameters.
-    pub fn options(&self) -> LoadOptions {
-        LoadOptions { locks: self.locks.clone(), params: self.params.clone() }
+    /// The locks and parameters (those of `--param-file` first, then `--param`).
+    ///
+    /// # Errors
+    /// When the parameter file cannot be read or parsed, or names a parameter a `--param` gives too.
+    pub fn options(&self) -> Result<LoadOptions, Error> {
+        let mut params = match &self.param_file {
+            Some(path) => resgen_runtime::parse::read_param_file(path)?,
+            None => Vec::new(),
+        };
+        for (name, value) in &self.params {
+            if let Some((_, first)) = params.iter().find(|(n, _)| n == name) {
+                let file = self.param_file.as_deref().map(|p| p.display().to_string()).unwrap_or_default();
+                return Err(resgen_runtime::ModelError::invalid(
+                    file,
+                    format!("--param {name}"),
+                    format!("{name} is given by the parameter file ({first}) and by --param ({value})"),
+                    "give each parameter once: drop the --param or the file's line",
+                )
+                .into());
+            }
+            params.push((name.clone(), *value));
+        }
+        Ok(LoadOptions { locks: self.locks.clone(), params })
     }
 
     /// Loads the robot with the locks and parameters applied and prints its warnings to stderr
@@ -90,7 +115,7 @@ impl RobotArgs {
     /// # Errors
     /// As [`RobotArgs::load`].
     pub fn load_quiet(&self) -> Result<Robot, Error> {
-        Ok(load(&self.robot, &self.options())?)
+        Ok(load(&self.robot, &self.options()?)?)
     }
 
     /// The robot's description (which `resgen simulate` perturbs into the controller's model) and
@@ -99,7 +124,7 @@ impl RobotArgs {
     /// # Errors
     /// As [`RobotArgs::load`].
     pub fn load_with_description(&self) -> Result<(RobotBuilder, Robot), Error> {
-        let description = load_description(&self.robot, &self.options())?;
+        let description = load_description(&self.robot, &self.options()?)?;
         let robot = description.build()?;
         print_warnings(&robot);
         Ok((description, robot))

@@ -604,3 +604,42 @@ fn the_floating_base_hint_leads_to_a_file_that_loads() {
     }
     assert_same_dynamics(&parse(&fixed).unwrap(), &parse(&base).unwrap(), 3, 4, 0.0);
 }
+
+#[test]
+fn many_missing_symbols_are_named_once_and_point_to_a_parameter_file() {
+    let base = fixture("planar2r.par");
+    let text = base.replace("d = {0,0.5}", "d = {P1,P2}").replace("b = {0,0}", "b = {P3,P4}");
+    let e = parse(&text).unwrap_err().to_string();
+    for p in ["P1", "P2", "P3", "P4"] {
+        assert_eq!(e.matches(p).count(), 1, "{p} in {e}");
+    }
+    assert!(e.contains("--param-file FILE") && e.contains("4 symbols"), "{e}");
+}
+
+#[test]
+fn parameter_files_are_read_and_bad_lines_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |text: &str| {
+        let p = dir.path().join("p.params");
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let p = write("\u{feff}# lengths\nD3 = 0.45\n\nG3=-9.81 # gravity\n");
+    let params = resgen_runtime::parse::read_param_file(&p).unwrap();
+    assert_eq!(params, vec![("D3".to_string(), 0.45), ("G3".to_string(), -9.81)]);
+    // The values load the symbolic file as --param does.
+    let robot = par::from_str(&fixture("symbolic.par"), "sym.par", &params).unwrap();
+    let flags =
+        par::from_str(&fixture("symbolic.par"), "sym.par", &self::params(&[("D3", 0.45), ("G3", -9.81)])).unwrap();
+    assert_same_dynamics(&robot, &flags, 3, 6, 0.0);
+    for (text, says) in [
+        ("D3 0.45\n", "line 1"),
+        ("D3 = 0.45\n3x = 1\n", "line 2"),
+        ("D3 = nan\n", "line 1: D3"),
+        ("D3 = 1\nD3 = 2\n", "given twice"),
+        ("D3 = 0.4 5\n", "not a finite number"),
+    ] {
+        let e = resgen_runtime::parse::read_param_file(write(text)).unwrap_err().to_string();
+        assert!(e.contains("p.params") && e.contains(says), "{text:?}: {e}");
+    }
+}

@@ -65,7 +65,7 @@ pub fn run(mut args: CompareArgs) -> Result<(), Error> {
         args.robot.locks = r.locks()?;
     }
     let robot = args.robot.load_rigid("compare")?;
-    let options = args.robot.options();
+    let options = args.robot.options()?;
     let outcome =
         compare_backends(&robot, &args.robot.robot, &options, reference.as_ref(), args.samples, args.tolerance)?;
     print_stdout(&outcome.text)?;

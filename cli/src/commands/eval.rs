@@ -103,7 +103,7 @@ fn elastic_generated_json(robot: &ElasticRobot, args: &EvalArgs) -> Result<Strin
     let (samples, motors) = read_elastic_samples(robot, &args.samples)?;
     let build =
         crate::ondemand::ElasticBuild { robot, model: args.elastic.model(), sidecar: args.elastic.elastic.as_deref() };
-    let program = crate::ondemand::build(robot.robot(), &args.robot.robot, &args.robot.options(), Some(&build), None)?;
+    let program = crate::ondemand::build(robot.robot(), &args.robot.robot, &args.robot.options()?, Some(&build), None)?;
     let states: Vec<Value> = samples
         .samples
         .iter()
@@ -191,7 +191,7 @@ fn vector_fits(robot: &Robot, sample: usize, name: &'static str, v: &[Real], n: 
 /// it and returns its report (checked like the runtime's).
 fn generated_json(args: &EvalArgs, robot: &Robot) -> Result<String, Error> {
     let samples = read_samples(robot, &args.samples)?;
-    let program = crate::ondemand::build(robot, &args.robot.robot, &args.robot.options(), None, args.params.path())?;
+    let program = crate::ondemand::build(robot, &args.robot.robot, &args.robot.options()?, None, args.params.path())?;
     let json = program.run(&samples)?;
     check_generated(&json, robot, samples.samples.len(), &args.samples.display().to_string())?;
     Ok(json)

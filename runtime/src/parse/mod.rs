@@ -81,6 +81,79 @@ pub fn load_description(path: impl AsRef<Path>, options: &LoadOptions) -> Result
     Ok(builder)
 }
 
+/// Reads a parameter file: values of the symbolic parameters of a `.par` file, one `NAME = VALUE`
+/// line each (a TOML-compatible subset: blank lines and `#` comments are skipped, `NAME` is an
+/// identifier, `VALUE` a finite number), for `--param-file`. A name given twice is an error.
+///
+/// # Errors
+/// When the file cannot be read, or a line is not `NAME = VALUE`, names a parameter twice or has
+/// a value that is not a finite number; the message names the file and line.
+///
+/// # Example
+///
+/// ```
+/// let dir = tempfile::tempdir()?;
+/// let path = dir.path().join("rx90.params");
+/// std::fs::write(&path, "# link lengths (m)\nD3 = 0.45\nRL4 = 0.45 # forearm\n")?;
+/// let params = resgen_runtime::parse::read_param_file(&path)?;
+/// assert_eq!(params, vec![("D3".to_string(), 0.45), ("RL4".to_string(), 0.45)]);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn read_param_file(path: impl AsRef<Path>) -> Result<Vec<(String, Real)>, ModelError> {
+    let path = path.as_ref();
+    let file = path.display().to_string();
+    let text = crate::input::read_text(path, crate::input::Kind::Robot)
+        .map_err(|source| ModelError::Io { file: file.clone(), source })?;
+    let mut out: Vec<(String, Real)> = Vec::new();
+    for (k, raw) in crate::input::strip_bom(&text).lines().enumerate() {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let element = format!("line {}", k + 1);
+        let Some((name, value)) = line.split_once('=') else {
+            return Err(ModelError::invalid(
+                &file,
+                element,
+                format!("`{line}` is not NAME = VALUE"),
+                "write one `NAME = VALUE` per line",
+            ));
+        };
+        let (name, value) = (name.trim(), value.trim());
+        let identifier = name.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+            && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !identifier {
+            return Err(ModelError::invalid(
+                &file,
+                element,
+                format!("`{name}` is not a parameter name"),
+                "use the symbol as the .par file writes it (letters, digits, `_`)",
+            ));
+        }
+        let v: Real = match value.parse::<Real>() {
+            Ok(v) if v.is_finite() => v,
+            _ => {
+                return Err(ModelError::invalid(
+                    &file,
+                    format!("{element}: {name}"),
+                    format!("`{value}` is not a finite number"),
+                    "give the value as a number (e.g. 0.45 or -9.81)",
+                ));
+            }
+        };
+        if let Some((_, first)) = out.iter().find(|(n, _)| n == name) {
+            return Err(ModelError::invalid(
+                &file,
+                format!("{element}: {name}"),
+                format!("{name} is given twice ({first}, then {v})"),
+                "give each parameter once",
+            ));
+        }
+        out.push((name.to_string(), v));
+    }
+    Ok(out)
+}
+
 /// A robot file format, chosen by extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Format {

@@ -418,10 +418,15 @@ fn values_given(r: &mut Reader, vars: &[JointVar]) -> Result<(), ModelError> {
             .collect();
         format!("symbol `{}` has no value (nor do {})", first.symbol, others.join(", "))
     };
-    let flags: Vec<String> = names.iter().map(|s| format!("--param {s}=VALUE")).collect();
-    Err(r.invalid(
-        element(&first.key, first.index),
-        problem,
-        format!("give {} with {}", if names.len() == 1 { "it a value" } else { "them values" }, flags.join(" ")),
-    ))
+    let fix = if names.len() <= 3 {
+        let flags: Vec<String> = names.iter().map(|s| format!("--param {s}=VALUE")).collect();
+        format!("give {} with {}", if names.len() == 1 { "it a value" } else { "them values" }, flags.join(" "))
+    } else {
+        format!(
+            "give the {} symbols values in a parameter file, --param-file FILE with one `NAME = VALUE` line each (or \
+             with --param NAME=VALUE)",
+            names.len()
+        )
+    };
+    Err(r.invalid(element(&first.key, first.index), problem, fix))
 }
