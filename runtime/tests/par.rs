@@ -643,3 +643,13 @@ fn parameter_files_are_read_and_bad_lines_named() {
         assert!(e.contains("p.params") && e.contains(says), "{text:?}: {e}");
     }
 }
+
+#[test]
+fn a_closed_loop_file_is_refused_as_such_before_its_symbols() {
+    let base = fixture("planar2r.par");
+    // The loop's own symbols (a cosine of a passive angle) would otherwise be the first complaint.
+    let text = base.replace("Type = 0", "Type = 2").replace("alpha = {0,0}", "alpha = {0,cos(g12)}");
+    let e = parse(&text).unwrap_err().to_string();
+    assert!(e.contains("key Type") && e.contains("closed-loop"), "{e}");
+    assert!(!e.contains("g12"), "{e}");
+}

@@ -69,11 +69,31 @@ pub fn description_from_str(text: &str, file: &str, params: &[(String, Real)]) -
     let text = crate::input::strip_bom(text);
     let params = param_values(file, params)?;
     let lexed = lex::lex(text, file)?;
+    // A closed-loop file is refused for what it is before its values (which use the loop's own
+    // symbols, e.g. `cos(g12)`) are evaluated.
+    if let Some(line) = closed_loop(&lexed.tokens) {
+        return Err(ModelError::invalid(
+            file,
+            "key Type",
+            format!("closed-loop structures (Type = 2, line {line}) are not supported"),
+            "describe an open tree (Type 0 or 1): remove the cut joints and closing frames",
+        ));
+    }
     let statements = syntax::statements(text, file, &lexed.tokens, &params)?;
     let mut reader = read::Reader::new(file, statements)?;
     let table = table::read(&mut reader)?;
     let name = lexed.robot_name.unwrap_or_else(|| default_name(file));
     lower::lower(&mut reader, &table, name, &params)
+}
+
+/// The line of a top-level `Type = 2` statement, if the file has one.
+fn closed_loop(tokens: &[lex::Token]) -> Option<usize> {
+    use lex::Tok;
+    tokens.windows(3).enumerate().find_map(|(i, w)| {
+        let starts_line = i == 0 || tokens[i - 1].tok == Tok::Newline;
+        let is_type = matches!(&w[0].tok, Tok::Ident(k) if k == "Type");
+        (starts_line && is_type && w[1].tok == Tok::Punct('=') && w[2].tok == Tok::Num(2.0)).then_some(w[0].line)
+    })
 }
 
 /// The `--param` values by name (the last value of a name wins), each checked to be finite.
