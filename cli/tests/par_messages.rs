@@ -1,0 +1,86 @@
+//! Golden tests of the CLI's stderr for the `.par` messages a new user meets: each file is the
+//! planar 2R fixture with one edit, and the whole stderr of `resgen` must be exactly the message
+//! (so a message that drifts, or a second message that appears, fails).
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// Runs `resgen args…` on the fixture edited by `edits` (written as `name` in a temp dir, and
+/// run from that dir so the message names the file alone); returns (exit code, stderr).
+fn run(name: &str, edits: &[(&str, &str)], args: &[&str]) -> (Option<i32>, String) {
+    let fixture = root().join("runtime/tests/par/planar2r.par");
+    let mut text = std::fs::read_to_string(fixture).unwrap();
+    for (from, to) in edits {
+        assert!(text.contains(from), "{from}");
+        text = text.replacen(from, to, 1);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join(name), text).unwrap();
+    std::fs::write(dir.path().join("s.json"), r#"{"samples":[{"q":[0,0],"qd":[0,0],"qdd":[0,0]}]}"#).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_resgen")).current_dir(dir.path()).args(args).output().unwrap();
+    (out.status.code(), String::from_utf8(out.stderr).unwrap())
+}
+
+#[test]
+fn a_parameter_in_a_joint_slot_is_named_in_the_hint() {
+    let got = run("slot.par", &[("theta = {th1,th2}", "theta = {th1,-a + th2}")], &["info", "slot.par"]);
+    let want = "error: slot.par: key theta, index 2: `-a + th2` has several symbols without a value (`a`, `th2`): \
+                only the joint variable may stay symbolic; `th2` is the joint variable; give the others values: \
+                --param a=VALUE\n";
+    assert_eq!(got, (Some(1), want.to_string()));
+}
+
+#[test]
+fn a_closed_loop_file_is_refused_as_such() {
+    let edits = [("Type = 0", "Type = 2"), ("alpha = {0,0}", "alpha = {0,cos(g12)}")];
+    let got = run("loop.par", &edits, &["info", "loop.par"]);
+    let want = "error: loop.par: key Type: closed-loop structures (Type = 2, line 7) are not supported; describe an \
+                open tree (Type 0 or 1): remove the cut joints and closing frames\n";
+    assert_eq!(got, (Some(1), want.to_string()));
+}
+
+#[test]
+fn the_floating_base_message_says_what_to_change() {
+    let got = run("floating.par", &[("Type = 0", "Type = 0\nis_floating = 1")], &["info", "floating.par"]);
+    let want = "error: floating.par: key is_floating: a floating or mobile base is not supported: resgen models \
+                fixed-base robots only; to model the robot with its base fixed in the world (placed by Z), set \
+                is_floating = 0 and is_mobile = 0 and delete the first value of every per-link list (XX … M, IA, FV, \
+                FS, FX … CZ): with a floating base openSYMORO writes NL + 1 of them, the first for the base (link 0), \
+                whose motion resgen does not model\n";
+    assert_eq!(got, (Some(1), want.to_string()));
+}
+
+#[test]
+fn a_passive_joint_warning_says_what_it_means() {
+    let got = run("passive.par", &[("mu = {1,1}", "mu = {1,0}")], &["eval", "passive.par", "--samples", "s.json"]);
+    let want = "warning: joint \"th2\": passive (mu = 0, frame 2): no actuator drives it, so the observers and the \
+                simulator give it no motor torque (eval still reports the torque its motion takes)\n";
+    assert_eq!(got, (Some(0), want.to_string()));
+}
+
+#[test]
+fn many_missing_symbols_point_to_a_parameter_file() {
+    let edits = [("d = {0,0.5}", "d = {P1,P2}"), ("b = {0,0}", "b = {P3,P4}")];
+    let got = run("many.par", &edits, &["info", "many.par"]);
+    let want = "error: many.par: key b, index 1: symbol `P3` has no value (nor do `P4` (key b, index 2), `P1` (key d, \
+                index 1), `P2` (key d, index 2)); give the 4 symbols values in a parameter file, --param-file FILE \
+                with one `NAME = VALUE` line each (or with --param NAME=VALUE)\n";
+    assert_eq!(got, (Some(1), want.to_string()));
+}
+
+#[test]
+fn flexible_joints_are_read_not_ignored() {
+    // openSYMORO writes eta and k in every file: rigid joints give no message at all.
+    let rigid = [("mu = {1,1}", "mu = {1,1}\neta = {0,0}\nk = {0,0}")];
+    assert_eq!(run("rigid.par", &rigid, &["eval", "rigid.par", "--samples", "s.json"]), (Some(0), String::new()));
+    let flexible = [("mu = {1,1}", "mu = {1,1}\neta = {1,0}\nk = {500,0}")];
+    let got = run("flex.par", &flexible, &["info", "flex.par"]);
+    let want = "error: flex.par: key eta: 1 joint(s) are flexible (eta = 1) and 1 rigid (th2): resgen's elastic-joint \
+                model makes every moving joint elastic; give the rigid joints eta = 1 with a large stiffness k (a \
+                stiff spring), or set every eta to 0\n";
+    assert_eq!(got, (Some(1), want.to_string()));
+}
