@@ -184,14 +184,8 @@ pub fn limit_exceeded(size: u64, kind: Kind) -> std::io::Error {
 /// an [`InputError`] (as the source of the [`std::io::Error`]) for a path that is not a regular
 /// file or a file over the limit.
 pub fn read_text(path: &Path, kind: Kind) -> std::io::Result<String> {
-    // The reader stops one byte past the limit, so a file that grows while it is read is caught.
-    let mut file = open(path, kind)?;
-    let mut text = String::with_capacity(usize::try_from(file.get_ref().metadata()?.len()).unwrap_or(0));
-    file.read_to_string(&mut text)?;
-    if text.len() as u64 > kind.limit() {
-        return Err(too_large(text.len() as u64, kind));
-    }
-    Ok(text)
+    String::from_utf8(read_bytes(path, kind)?)
+        .map_err(|_| std::io::Error::new(std::io::ErrorKind::InvalidData, "stream did not contain valid UTF-8"))
 }
 
 /// Checks that `path` is a regular file of at most `kind.limit()` bytes, then reads its bytes.
@@ -199,6 +193,7 @@ pub fn read_text(path: &Path, kind: Kind) -> std::io::Result<String> {
 /// # Errors
 /// As [`read_text`], but any bytes are accepted.
 pub fn read_bytes(path: &Path, kind: Kind) -> std::io::Result<Vec<u8>> {
+    // The reader stops one byte past the limit, so a file that grows while it is read is caught.
     let mut file = open(path, kind)?;
     let mut bytes = Vec::with_capacity(usize::try_from(file.get_ref().metadata()?.len()).unwrap_or(0));
     file.read_to_end(&mut bytes)?;
