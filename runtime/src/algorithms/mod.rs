@@ -8,6 +8,7 @@
 //! These recursive, spatial-algebra algorithms are the *reference derivation* of resgen: the code
 //! generator derives the same quantities symbolically by another route and is checked against them.
 
+pub mod closed_loop;
 pub mod coriolis;
 pub mod crba;
 pub mod elastic;

@@ -37,6 +37,7 @@
 //! ```
 
 mod check;
+pub mod closed_loop;
 pub mod elastic;
 mod error;
 mod runtime;

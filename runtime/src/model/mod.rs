@@ -11,6 +11,7 @@
 //! about (revolute, continuous) or a translation along (prismatic) the unit `axis`, in joint axes.
 
 mod builder;
+pub mod closed_loop;
 pub mod elastic;
 
 pub use builder::{ChildOrder, JointSpec, JointSpecKind, LinkSpec, RobotBuilder};

@@ -217,3 +217,24 @@ impl Format {
 pub fn load(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Robot, ModelError> {
     load_description(path, options)?.build()
 }
+
+/// Reads a closed-loop robot file (an openSYMORO `.par` with `Type = 2`) into a
+/// [`ClosedLoopRobot`](crate::model::closed_loop::ClosedLoopRobot): the spanning tree with the
+/// locks applied, and its cut joints.
+///
+/// # Errors
+/// As [`load`], and [`ModelError::Invalid`] for a file that has no loop.
+pub fn load_closed_loop(
+    path: impl AsRef<Path>,
+    options: &LoadOptions,
+) -> Result<crate::model::closed_loop::ClosedLoopRobot, ModelError> {
+    load_description(path, options)?.build_closed_loop()
+}
+
+/// Whether the description of `path` has cut joints (a closed-loop robot).
+///
+/// # Errors
+/// As [`load_description`].
+pub fn is_closed_loop(path: impl AsRef<Path>, options: &LoadOptions) -> Result<bool, ModelError> {
+    Ok(!load_description(path, options)?.loops.is_empty())
+}

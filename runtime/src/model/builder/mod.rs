@@ -9,6 +9,7 @@ mod tree;
 mod validate;
 
 use crate::error::{ModelError, Warning};
+use crate::model::closed_loop::{ClosedLoopRobot, LoopSpec};
 use crate::model::elastic::ElasticJoint;
 use crate::model::{Collision, Drive, Joint, JointKind, Limits, Robot};
 use crate::spatial::{Inertia, Real, Transform, Vec3};
@@ -120,6 +121,9 @@ pub struct RobotBuilder {
     /// Elastic-joint parameters by joint name, when the description gives them (DH tables); see
     /// [`crate::model::elastic`]. Carried into the robot, not used by the rigid model.
     pub elastic: Vec<(String, ElasticJoint)>,
+    /// Cut joints closing loops (openSYMORO `Type = 2`); a description with loops is built by
+    /// [`build_closed_loop`](Self::build_closed_loop).
+    pub loops: Vec<LoopSpec>,
 }
 
 impl RobotBuilder {
@@ -136,6 +140,7 @@ impl RobotBuilder {
             warnings: Vec::new(),
             locked: Vec::new(),
             elastic: Vec::new(),
+            loops: Vec::new(),
         }
     }
 
@@ -222,6 +227,43 @@ impl RobotBuilder {
     /// loop), several roots or none, non-finite numbers, a zero joint axis, an inertia tensor that is
     /// not positive semi-definite or a negative mass. Each error names the element and the fix.
     pub fn build(&self) -> Result<Robot, ModelError> {
+        if !self.loops.is_empty() {
+            let names: Vec<&str> = self.loops.iter().map(|l| l.name.as_str()).collect();
+            return Err(ModelError::invalid(
+                &self.source,
+                "robot",
+                format!(
+                    "a closed-loop structure ({} cut joint(s): {}) where an open tree is needed",
+                    names.len(),
+                    names.join(", ")
+                ),
+                "use a command that models closed loops (resgen info, eval, simulate, detect); see README \"Closed loops\"",
+            ));
+        }
+        self.build_tree()
+    }
+
+    /// Builds a closed-loop robot: the spanning tree (as [`build`](Self::build) without the loops)
+    /// and the cut joints resolved onto its bodies ([`ClosedLoopRobot::new`]).
+    ///
+    /// # Errors
+    /// As [`build`](Self::build) for the tree, as [`ClosedLoopRobot::new`] for the cut joints, and
+    /// [`ModelError::Invalid`] when the description has no loop.
+    pub fn build_closed_loop(&self) -> Result<ClosedLoopRobot, ModelError> {
+        if self.loops.is_empty() {
+            return Err(ModelError::invalid(
+                &self.source,
+                "robot",
+                "not a closed-loop structure: it has no cut joint",
+                "load it as an open tree",
+            ));
+        }
+        let tree = self.build_tree()?;
+        ClosedLoopRobot::new(tree, &self.loops)
+    }
+
+    /// The tree of the description (its loops left aside).
+    fn build_tree(&self) -> Result<Robot, ModelError> {
         let mut warnings = self.warnings.clone();
         self.check_globals()?;
         let link_index = self.index_links(&mut warnings)?;
@@ -245,7 +287,7 @@ impl RobotBuilder {
             children,
             warnings,
             elastic: self.elastic.clone(),
-            description: self.clone(),
+            description: RobotBuilder { loops: Vec::new(), ..self.clone() },
         })
     }
 }

@@ -10,6 +10,7 @@ use super::read::Reader;
 use super::table::{BaseKeys, Table};
 use crate::ModelError;
 use crate::error::Warning;
+use crate::model::closed_loop::LoopSpec;
 use crate::model::elastic::ElasticJoint;
 use crate::model::{ChildOrder, Drive, JointKind, JointSpec, JointSpecKind, LinkSpec, RobotBuilder};
 use crate::parse::common::homogeneous;
@@ -36,6 +37,7 @@ pub(super) fn lower(
     b.warnings = warnings;
     links(r, t, &mut b)?;
     joints(t, &names, &mut b);
+    loops(r, t, &names, &mut b)?;
     let moving = (0..t.sizes.n).filter(|&j| t.frames.sigma[j] != 2).count();
     if !b.elastic.is_empty() && b.elastic.len() != moving {
         let rigid: Vec<&str> = (0..t.sizes.n)
@@ -179,29 +181,106 @@ fn links(r: &Reader, t: &Table, b: &mut RobotBuilder) -> Result<(), ModelError> 
     Ok(())
 }
 
-/// One joint per frame, from `link<ant(j)>` (or `base`) to `link<j>`, in frame order.
-fn joints(t: &Table, names: &[String], b: &mut RobotBuilder) {
+/// The kind of frame `j` (index) and its transform `T(ant(j) → j)` at joint value 0:
+/// `Rot(z,γ)·Trans(z,b)·Rot(x,α)·Trans(x,d)·Rot(z,θ)·Trans(z,r)` with the joint slot at its offset.
+/// Rotation about z commutes with translation along z, so the joint motion `Rot(z, q)` or
+/// `Trans(z, q)` can be moved to the end of the transform.
+fn frame_transform(t: &Table, j: usize) -> (JointSpecKind, Transform) {
     let f = &t.frames;
     let tz = |v: Real| Transform::from_translation(Vec3::new(0.0, 0.0, v));
     let tx = |v: Real| Transform::from_translation(Vec3::new(v, 0.0, 0.0));
     let rz = |v: Real| Transform::from_rotation(rot_z(v));
     let rx = |v: Real| Transform::from_rotation(rot_x(v));
-    for j in 0..t.sizes.n {
-        let (kind, th, rz_) = match f.sigma[j] {
-            0 => (JointSpecKind::Moving(JointKind::Revolute), f.vars[j].offset, f.r[j]),
-            1 => (JointSpecKind::Moving(JointKind::Prismatic), f.theta[j], f.vars[j].offset),
-            _ => (JointSpecKind::Fixed, f.theta[j], f.r[j]),
+    let (kind, th, rz_) = match f.sigma[j] {
+        0 => (JointSpecKind::Moving(JointKind::Revolute), f.vars[j].offset, f.r[j]),
+        1 => (JointSpecKind::Moving(JointKind::Prismatic), f.theta[j], f.vars[j].offset),
+        _ => (JointSpecKind::Fixed, f.theta[j], f.r[j]),
+    };
+    let x = rz(f.gamma[j])
+        .compose(&tz(f.b[j]))
+        .compose(&rx(f.alpha[j]))
+        .compose(&tx(f.d[j]))
+        .compose(&rz(th))
+        .compose(&tz(rz_));
+    (kind, x)
+}
+
+/// The link name of frame number `a` (0 = the base).
+fn link_name(a: usize) -> String {
+    if a == 0 { BASE_LINK.to_string() } else { format!("link{a}") }
+}
+
+/// The cut joints `NL+1..=NJ` of a closed-loop file, each closed by frame `NJ + l`
+/// (Khalil–Kleinfinger: cut joint `k` on link `ant(k)`, its closing frame `k + B` fixed on link
+/// `ant(k + B)`, the two coinciding when the loop is closed).
+fn loops(r: &Reader, t: &Table, names: &[String], b: &mut RobotBuilder) -> Result<(), ModelError> {
+    let f = &t.frames;
+    let (nl, nj) = (t.sizes.n, t.sizes.nj);
+    for l in 0..t.sizes.loops() {
+        let (k, c) = (nl + l, nj + l);
+        for (j, what) in [(k, "cut joint"), (c, "closing frame")] {
+            if f.ants[j] > nl {
+                return Err(r.invalid(
+                    format!("key ant, index {}", j + 1),
+                    format!(
+                        "the {what} of frame {} hangs on frame {}, which is not a link (1..={nl})",
+                        j + 1,
+                        f.ants[j]
+                    ),
+                    "cut joints and their closing frames are placed on links of the tree",
+                ));
+            }
+        }
+        let (kind, a_x_joint) = frame_transform(t, k);
+        let JointSpecKind::Moving(kind) = kind else {
+            return Err(r.invalid(
+                format!("key sigma, index {}", k + 1),
+                format!("frame {} is a cut joint (NL < {} ≤ NJ) but sigma = 2 (fixed)", k + 1, k + 1),
+                "give a cut joint sigma 0 (revolute) or 1 (prismatic)",
+            ));
         };
-        let parent = if f.ants[j] == 0 { BASE_LINK.to_string() } else { format!("link{}", f.ants[j]) };
-        let mut js = JointSpec::new(names[j].clone(), kind, parent, format!("link{}", j + 1));
-        // Rotation about z commutes with translation along z, so the joint motion Rot(z, q) or
-        // Trans(z, q) can be moved to the end of T(ant → j).
-        js.origin = rz(f.gamma[j])
-            .compose(&tz(f.b[j]))
-            .compose(&rx(f.alpha[j]))
-            .compose(&tx(f.d[j]))
-            .compose(&rz(th))
-            .compose(&tz(rz_));
+        if f.sigma[c] != 2 {
+            return Err(r.invalid(
+                format!("key sigma, index {}", c + 1),
+                format!(
+                    "frame {} closes the loop of cut joint {} and must be fixed, but sigma = {}",
+                    c + 1,
+                    k + 1,
+                    f.sigma[c]
+                ),
+                "set sigma = 2 for the closing frames NJ+1..NF",
+            ));
+        }
+        if t.inertial.flexible.get(k).copied().flatten().is_some() {
+            return Err(r.invalid(
+                format!("key eta, index {}", k + 1),
+                "a cut joint of a loop is flexible (eta = 1); resgen's elastic joints are tree joints",
+                "set eta = 0 for the cut joint",
+            ));
+        }
+        let (_, b_x_frame) = frame_transform(t, c);
+        b.loops.push(LoopSpec {
+            name: names[k].clone(),
+            kind,
+            link_a: link_name(f.ants[k]),
+            a_x_joint,
+            axis: Vec3::z() * f.vars[k].symbol.as_ref().map_or(1.0, |s| s.1),
+            link_b: link_name(f.ants[c]),
+            b_x_frame,
+            actuated: f.mu[k] != 0,
+        });
+    }
+    Ok(())
+}
+
+/// One joint per tree frame (`1..=NL`), from `link<ant(j)>` (or `base`) to `link<j>`, in frame
+/// order.
+fn joints(t: &Table, names: &[String], b: &mut RobotBuilder) {
+    let f = &t.frames;
+    for j in 0..t.sizes.n {
+        let (kind, origin) = frame_transform(t, j);
+        let mut js = JointSpec::new(names[j].clone(), kind, link_name(f.ants[j]), format!("link{}", j + 1));
+        js.origin = origin;
         js.axis = Vec3::z() * f.vars[j].symbol.as_ref().map_or(1.0, |s| s.1);
         let (ia, fv, fs) = (t.inertial.col("IA", j), t.inertial.col("FV", j), t.inertial.col("FS", j));
         let flexible = t.inertial.flexible.get(j).copied().flatten();

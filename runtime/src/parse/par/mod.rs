@@ -26,8 +26,10 @@
 //! * Joints are named after their variable (`th1`, `r3`), or `j<index>` when they have none; links
 //!   are `link<j>`, the root link is `base`. Joint order is frame order.
 //!
-//! Only fixed-base trees are modelled: closed loops (`Type = 2`, `NJ > NL`), floating or mobile
-//! bases and non-zero base velocities or accelerations are rejected with an explanation. External
+//! Closed loops (`Type = 2`, `NJ > NL`): frames `NL+1..=NJ` are the cut joints, `NJ+1..=NF` their
+//! closing frames; the description carries them as [`LoopSpec`](crate::model::closed_loop::LoopSpec)s
+//! and builds with [`RobotBuilder::build_closed_loop`]. Floating or mobile bases and non-zero base
+//! velocities or accelerations are rejected with an explanation. External
 //! wrenches (`FX … CZ`) and the symbol names `QP QDP GAM` are read and ignored. `mu = 0` (passive)
 //! joints stay degrees of freedom and are reported by a [`Warning`](crate::error::Warning).
 //!
@@ -69,31 +71,11 @@ pub fn description_from_str(text: &str, file: &str, params: &[(String, Real)]) -
     let text = crate::input::strip_bom(text);
     let params = param_values(file, params)?;
     let lexed = lex::lex(text, file)?;
-    // A closed-loop file is refused for what it is before its values (which use the loop's own
-    // symbols, e.g. `cos(g12)`) are evaluated.
-    if let Some(line) = closed_loop(&lexed.tokens) {
-        return Err(ModelError::invalid(
-            file,
-            "key Type",
-            format!("closed-loop structures (Type = 2, line {line}) are not supported"),
-            "describe an open tree (Type 0 or 1): remove the cut joints and closing frames",
-        ));
-    }
     let statements = syntax::statements(text, file, &lexed.tokens, &params)?;
     let mut reader = read::Reader::new(file, statements)?;
     let table = table::read(&mut reader)?;
     let name = lexed.robot_name.unwrap_or_else(|| default_name(file));
     lower::lower(&mut reader, &table, name, &params)
-}
-
-/// The line of a top-level `Type = 2` statement, if the file has one.
-fn closed_loop(tokens: &[lex::Token]) -> Option<usize> {
-    use lex::Tok;
-    tokens.windows(3).enumerate().find_map(|(i, w)| {
-        let starts_line = i == 0 || tokens[i - 1].tok == Tok::Newline;
-        let is_type = matches!(&w[0].tok, Tok::Ident(k) if k == "Type");
-        (starts_line && is_type && w[1].tok == Tok::Punct('=') && w[2].tok == Tok::Num(2.0)).then_some(w[0].line)
-    })
 }
 
 /// The `--param` values by name (the last value of a name wins), each checked to be finite.
@@ -119,4 +101,16 @@ fn param_values(file: &str, params: &[(String, Real)]) -> Result<BTreeMap<String
 /// As [`description_from_str`] and [`RobotBuilder::build`].
 pub fn from_str(text: &str, file: &str, params: &[(String, Real)]) -> Result<Robot, ModelError> {
     description_from_str(text, file, params)?.build()
+}
+
+/// Parses and builds a closed-loop openSYMORO `.par` robot (`Type = 2`).
+///
+/// # Errors
+/// As [`description_from_str`] and [`RobotBuilder::build_closed_loop`].
+pub fn from_str_closed_loop(
+    text: &str,
+    file: &str,
+    params: &[(String, Real)],
+) -> Result<crate::model::closed_loop::ClosedLoopRobot, ModelError> {
+    description_from_str(text, file, params)?.build_closed_loop()
 }

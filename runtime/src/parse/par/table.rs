@@ -3,8 +3,9 @@
 //! r`) with its joint variable, the inertial and drive columns of every link, and the base keys
 //! (`W0 WP0 V0 VP0 G Z`); then the check that every symbol other than a joint variable has a value.
 //!
-//! Only fixed-base open trees pass: closed loops (`Type = 2`, `NJ > NL`) and floating or mobile
-//! bases are rejected here with an explanation.
+//! Fixed bases only: floating or mobile bases are rejected here with an explanation. Closed loops
+//! (`Type = 2`) have `NF = 2·NJ − NL` frames: `1..=NL` the tree, `NL+1..=NJ` the cut joints,
+//! `NJ+1..=NF` their closing frames (`sigma = 2`).
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -31,21 +32,30 @@ pub(super) struct Table {
 /// [`ModelError::Invalid`] naming the key (and 1-based index) at fault.
 pub(super) fn read(r: &mut Reader) -> Result<Table, ModelError> {
     let sizes = sizes(r)?;
-    let frames = frames(r, sizes.n)?;
+    let frames = frames(r, sizes.nf)?;
     let inertial = inertial(r, sizes.n, sizes.nj)?;
     let base = base(r)?;
     values_given(r, &frames.vars)?;
     Ok(Table { sizes, frames, inertial, base })
 }
 
-/// Number of frames and the declared structure.
+/// Numbers of links, joints and frames, and the declared structure.
 pub(super) struct Sizes {
-    /// `NL`, the number of links, joints and frames (equal for an open tree).
+    /// `NL`, the number of links (and of tree joints, frames `1..=NL`).
     pub(super) n: usize,
-    /// `NJ`.
+    /// `NJ`: `NL` tree joints plus `B = NJ − NL` cut joints (frames `NL+1..=NJ`).
     pub(super) nj: usize,
-    /// `Type`: 0 simple chain, 1 tree (when given).
+    /// `NF = 2·NJ − NL`: the closing frames are `NJ+1..=NF`, frame `NJ + l` closing cut joint `NL + l`.
+    pub(super) nf: usize,
+    /// `Type`: 0 simple chain, 1 tree, 2 closed loop (when given).
     pub(super) structure: Option<i64>,
+}
+
+impl Sizes {
+    /// Number of loops `B`.
+    pub(super) fn loops(&self) -> usize {
+        self.nj - self.n
+    }
 }
 
 fn sizes(r: &Reader) -> Result<Sizes, ModelError> {
@@ -56,13 +66,6 @@ fn sizes(r: &Reader) -> Result<Sizes, ModelError> {
             "add a line `NL = <number of links>`",
         ));
     };
-    if r.scalar_int("Type")? == Some(2) {
-        return Err(r.invalid(
-            "key Type",
-            "closed-loop structures (Type = 2) are not supported",
-            "describe an open tree (Type 0 or 1): remove the cut joints and closing frames",
-        ));
-    }
     let Some(nj) = r.scalar_int("NJ")? else {
         return Err(r.invalid(
             "key NJ",
@@ -73,28 +76,45 @@ fn sizes(r: &Reader) -> Result<Sizes, ModelError> {
     if nl < 1 || nl > MAX_LINKS as i64 {
         return Err(r.invalid("key NL", format!("NL = {nl} is out of range"), format!("give 1 ≤ NL ≤ {MAX_LINKS}")));
     }
-    if nj != nl {
-        let why = if nj > nl {
-            "NJ > NL describes a closed-loop structure (cut joints), which is not supported"
-        } else {
-            "every link needs a joint"
-        };
+    let structure = r.scalar_int("Type")?;
+    if let Some(t) = structure.filter(|t| !(0..=2).contains(t)) {
+        return Err(r.invalid(
+            "key Type",
+            format!("Type = {t} is unknown"),
+            "use 0 (simple chain), 1 (tree) or 2 (closed loop)",
+        ));
+    }
+    let closed = structure == Some(2);
+    if nj < nl || nj > 2 * nl {
         return Err(r.invalid(
             "key NJ",
-            format!("NJ = {nj} differs from NL = {nl}: {why}"),
-            "describe an open tree, with NJ = NL",
+            format!(
+                "NJ = {nj} with NL = {nl}: every link needs a joint, and each cut joint (NJ − NL of them) closes a loop"
+            ),
+            "give NL ≤ NJ ≤ 2·NL (NJ = NL for an open tree)",
         ));
     }
-    if let Some(nf) = r.scalar_int("NF")?.filter(|nf| *nf != 2 * nj - nl) {
+    if nj > nl && !closed {
+        return Err(r.invalid(
+            "key NJ",
+            format!("NJ = {nj} > NL = {nl} describes {} cut joint(s) of a closed loop, but Type is not 2", nj - nl),
+            "set Type = 2 for a closed-loop structure, or NJ = NL for an open tree",
+        ));
+    }
+    if nj == nl && closed {
+        return Err(r.invalid(
+            "key Type",
+            format!("Type = 2 (closed loop) but NJ = NL = {nl}: the file has no cut joint"),
+            "give the cut joints (NJ > NL) and their closing frames, or set Type to 0 or 1",
+        ));
+    }
+    let nf_expected = 2 * nj - nl;
+    if let Some(nf) = r.scalar_int("NF")?.filter(|nf| *nf != nf_expected) {
         return Err(r.invalid(
             "key NF",
-            format!("NF = {nf}, but NF = 2·NJ − NL = {}", 2 * nj - nl),
-            format!("set NF = {}", 2 * nj - nl),
+            format!("NF = {nf}, but NF = 2·NJ − NL = {nf_expected}"),
+            format!("set NF = {nf_expected}"),
         ));
-    }
-    let structure = r.scalar_int("Type")?;
-    if let Some(t) = structure.filter(|t| !(0..=1).contains(t)) {
-        return Err(r.invalid("key Type", format!("Type = {t} is unknown"), "use 0 (simple chain) or 1 (tree)"));
     }
     for key in ["is_floating", "is_mobile"] {
         if r.scalar_bool(key)? {
@@ -108,7 +128,7 @@ fn sizes(r: &Reader) -> Result<Sizes, ModelError> {
             ));
         }
     }
-    Ok(Sizes { n: nl as usize, nj: nj as usize, structure })
+    Ok(Sizes { n: nl as usize, nj: nj as usize, nf: nf_expected as usize, structure })
 }
 
 /// The geometric parameters of every frame `j` (index `j − 1`).
