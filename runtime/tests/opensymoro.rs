@@ -49,7 +49,11 @@ struct FrameMap {
 }
 
 fn frame_map(robot: &Robot, r: &Value) -> Vec<FrameMap> {
-    let nf = r["NF"].as_u64().unwrap() as usize;
+    frame_map_of(robot, r, r["NF"].as_u64().unwrap() as usize)
+}
+
+/// [`frame_map`] of frames `1..=count` (a closed loop's tree: its `NL` links).
+fn frame_map_of(robot: &Robot, r: &Value, nf: usize) -> Vec<FrameMap> {
     let sigma = ints(&r["sigma"]);
     let slope = ints(&r["dvar_dq"]);
     (0..nf)
@@ -243,4 +247,130 @@ fn closed_loop_references_close_their_loops() {
             }
         }
     }
+}
+
+/// The closed-loop robots against openSYMORO: resgen solves the passive and cut joints from the
+/// active ones and must land on the reference's closed state; its passive rates must satisfy
+/// openSYMORO's own loop-constraint equations (`kinematic_constraints`); the tree's poses, `A` and
+/// `GAM` at that state are openSYMORO's; and the active-joint torques of the reduced model are
+/// the virtual-work reduction `Γ_a = Γ_tr,a + (∂q_p/∂q_a)ᵀ Γ_tr,p` of openSYMORO's tree torques
+/// (the `active_torque` the README describes).
+fn compare_closed(name: &str) -> [Real; 4] {
+    use resgen_runtime::Dynamics;
+    use resgen_runtime::dynamics::closed_loop;
+    let robot = par::from_str_closed_loop(&data_file(&format!("{name}.par")), &format!("{name}.par"), &[])
+        .unwrap_or_else(|e| panic!("{name}.par: {e}"));
+    let r = reference(name);
+    assert_eq!(r["closed_loop"], true);
+    let tree = robot.tree();
+    let joint_of = |j: usize| -> usize {
+        let var = r["variable"][j - 1].as_str().unwrap();
+        tree.joint_index(var).unwrap_or_else(|| panic!("{name}: no tree joint {var}"))
+    };
+    let active: Vec<usize> = ints(&r["active"]).iter().map(|&j| joint_of(j as usize)).collect();
+    assert_eq!(active, robot.active(), "{name}: the active joints are openSYMORO's (mu = 1)");
+    let passive: Vec<usize> = ints(&r["passive"]).iter().map(|&j| j as usize).collect();
+    let cut: Vec<usize> = ints(&r["cut"]).iter().map(|&j| j as usize).collect();
+    assert_eq!(cut.len(), robot.loops().len());
+    let slope = ints(&r["dvar_dq"]);
+    assert!(slope.iter().all(|&s| s == 1), "{name}: no reversed variable in the closed-loop references");
+    let mut dynamics = closed_loop::runtime(&robot);
+    let mut data = Data::new(tree);
+    let nl = r["NL"].as_u64().unwrap() as usize;
+    let map = frame_map_of(tree, &r, nl);
+    let na = robot.dof();
+    let mut worst = [0.0; 4];
+    for (s, state) in r["states"].as_array().unwrap().iter().enumerate() {
+        let at = |key: &str, j: usize| num(&state[key][j - 1]);
+        let q_a: Vec<Real> = ints(&r["active"]).iter().map(|&j| at("q", j as usize)).collect();
+        let qd_a: Vec<Real> = ints(&r["active"]).iter().map(|&j| at("qd", j as usize)).collect();
+        let qdd_a: Vec<Real> = ints(&r["active"]).iter().map(|&j| at("qdd", j as usize)).collect();
+        // The assembly branch, as a user gives it: the reference's passive and cut positions
+        // rounded to 0.1 rad (a four-bar with equal opposite sides also closes crossed).
+        let guess: Vec<Real> = passive.iter().chain(&cut).map(|&j| (10.0 * at("q", j)).round() / 10.0).collect();
+        dynamics.set_initial_guess(&guess).unwrap();
+        let ts = dynamics.tree_state(&q_a, &qd_a, &qdd_a).unwrap_or_else(|e| panic!("{name}, state {s}: {e}"));
+        // Passive and cut positions, rates and accelerations: resgen's solution vs the reference's.
+        let mut got = Vec::new();
+        let mut want = Vec::new();
+        for key in ["q", "qd", "qdd"] {
+            let (t, c) = match key {
+                "q" => (&ts.q, &ts.q_cut),
+                "qd" => (&ts.qd, &ts.qd_cut),
+                _ => (&ts.qdd, &ts.qdd_cut),
+            };
+            for &j in &passive {
+                got.push(t[joint_of(j)]);
+                want.push(at(key, j));
+            }
+            for (l, &j) in cut.iter().enumerate() {
+                got.push(c[l]);
+                want.push(at(key, j));
+            }
+        }
+        let e = relative(&got, &want, 1.0);
+        assert!(e <= 1e-9, "{name}, state {s}: passive/cut motion error {e:e}\n{got:?}\nvs {want:?}");
+        worst[0] = Real::max(worst[0], e);
+        // openSYMORO's loop constraints hold for resgen's passive and cut rates.
+        let lc = &state["loop_constraints"];
+        let vec_of = |idx: &[usize], tree_part: bool| -> Vec<Real> {
+            idx.iter().enumerate().map(|(l, &j)| if tree_part { ts.qd[joint_of(j)] } else { ts.qd_cut[l] }).collect()
+        };
+        let (va, vp, vc) = (qd_a.clone(), vec_of(&passive, true), vec_of(&cut, false));
+        let apply = |m: &Value, v: &[Real], out: &mut Vec<Real>| {
+            for (row, o) in m.as_array().unwrap().iter().zip(out.iter_mut()) {
+                *o += row.as_array().unwrap().iter().zip(v).map(|(x, y)| num(x) * y).sum::<Real>();
+            }
+        };
+        let rows = |m: &Value| m.as_array().map_or(0, Vec::len);
+        let mut first = vec![0.0; rows(&lc["W_a"])];
+        apply(&lc["W_a"], &va, &mut first);
+        apply(&lc["W_p"], &vp, &mut first);
+        let mut second = vec![0.0; rows(&lc["W_ac"])];
+        apply(&lc["W_ac"], &va, &mut second);
+        apply(&lc["W_pc"], &vp, &mut second);
+        apply(&lc["W_c"], &vc, &mut second);
+        let scale = qd_a.iter().fold(1.0, |m: Real, x| m.max(x.abs()));
+        let residual = first.iter().chain(&second).fold(0.0, |m: Real, x| m.max(x.abs())) / scale;
+        assert!(residual <= 1e-12, "{name}, state {s}: openSYMORO's loop constraints violated by {residual:e}");
+        worst[1] = Real::max(worst[1], residual);
+        // The tree at the closed state: poses of the links.
+        fk::forward_kinematics(tree, &mut data, &ts.q).unwrap();
+        let root_x_world = tree.world_x_root().inverse();
+        for (j, f) in map.iter().take(nl).enumerate() {
+            let got = root_x_world.compose(&fk::frame_pose(tree, &data, f.frame));
+            let e = relative(&entries(&got), &entries(&reference_pose(&state["dgm"][j])), 1.0);
+            assert!(e <= TOL, "{name}, state {s}, frame {}: pose error {e:e}", j + 1);
+            worst[2] = Real::max(worst[2], e);
+        }
+        // Active-joint torques: the reduced model (inertia, Coriolis, gravity, IA) plus the active
+        // joints' friction.
+        let mut tau = nalgebra::DVector::zeros(na);
+        dynamics.inverse_dynamics(&q_a, &qd_a, &qdd_a, &mut tau).unwrap();
+        let got: Vec<Real> = (0..na)
+            .map(|k| {
+                let d = &tree.joints()[active[k]].drive;
+                tau[k] + d.viscous_friction * qd_a[k] + d.coulomb_friction * qd_a[k].signum()
+            })
+            .collect();
+        let want: Vec<Real> = state["active_torque"].as_array().unwrap().iter().map(num).collect();
+        let e = relative(&got, &want, 0.0);
+        assert!(e <= TOL, "{name}, state {s}: active torque error {e:e}\n{got:?}\nvs {want:?}");
+        worst[3] = Real::max(worst[3], e);
+    }
+    eprintln!(
+        "{name}: worst relative errors: passive motion {:.1e}, openSYMORO constraints {:.1e}, poses {:.1e}, Γ_a {:.1e}",
+        worst[0], worst[1], worst[2], worst[3]
+    );
+    worst
+}
+
+#[test]
+fn sr400_parallelogram_agrees_with_opensymoro() {
+    compare_closed("sr400");
+}
+
+#[test]
+fn two_loop_mechanism_agrees_with_opensymoro() {
+    compare_closed("twoloops");
 }

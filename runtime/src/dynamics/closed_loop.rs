@@ -113,6 +113,8 @@ pub struct ClosedLoopDynamics<D, K> {
     active: Vec<usize>,
     /// Columns of `W` solved for: passive tree joints, then the cut joints.
     unknown: Vec<usize>,
+    /// Whether each unknown is an angle.
+    rotational: Vec<bool>,
     names: Vec<String>,
     guess: DVector<Real>,
     last: Option<DVector<Real>>,
@@ -139,6 +141,13 @@ pub struct ClosedLoopDynamics<D, K> {
     va: DVector<Real>,
     va2: DVector<Real>,
     jt: DMatrix<Real>,
+}
+
+/// `a` wrapped into (−π, π].
+fn wrap_angle(a: Real) -> Real {
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let w = a - two_pi * (a / two_pi).round();
+    if w <= -std::f64::consts::PI { w + two_pi } else { w }
 }
 
 /// Every joint's motion of a closed-loop robot at one instant (see
@@ -179,12 +188,23 @@ impl<D: Dynamics, K: LoopKinematics> ClosedLoopDynamics<D, K> {
         let active = robot.active().to_vec();
         let unknown: Vec<usize> = robot.passive().iter().copied().chain(n..n + nc).collect();
         let names: Vec<String> = robot.loops().iter().map(|c| c.name.clone()).collect();
+        let rotational: Vec<bool> = unknown
+            .iter()
+            .map(|&c| {
+                if c < n {
+                    robot.tree().joints()[c].kind.is_rotational()
+                } else {
+                    robot.loops()[c - n].kind.is_rotational()
+                }
+            })
+            .collect();
         let (na, nx) = (active.len(), unknown.len());
         Ok(ClosedLoopDynamics {
             tree,
             loops,
             active,
             unknown,
+            rotational,
             names,
             guess: DVector::zeros(nx),
             last: None,
@@ -265,7 +285,13 @@ impl<D: Dynamics, K: LoopKinematics> ClosedLoopDynamics<D, K> {
                 result = Ok(x);
             }
         }
-        let x = result?;
+        let mut x = result?;
+        // Revolute unknowns in (−π, π]: one value per configuration, whatever the start.
+        for k in 0..self.unknown.len() {
+            if self.rotational[k] {
+                x[k] = wrap_angle(x[k]);
+            }
+        }
         self.set_unknowns(q_a, &x);
         self.last = Some(x);
         Ok((&self.q_t, &self.q_c))

@@ -14,7 +14,7 @@ use resgen_runtime::model::closed_loop::ClosedLoopRobot;
 use resgen_runtime::parse::{LoadOptions, load_closed_loop};
 use resgen_runtime::spatial::Real;
 
-pub fn robot(name: &str) -> ClosedLoopRobot {
+fn robot(name: &str) -> ClosedLoopRobot {
     let path = format!("{}/tests/closed_loop/{name}", env!("CARGO_MANIFEST_DIR"));
     load_closed_loop(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{path}: {e}"))
 }

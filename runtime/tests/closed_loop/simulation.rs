@@ -16,13 +16,16 @@ pub fn acceleration<D: Dynamics>(d: &mut D, q: &[Real], qd: &[Real], tau: &DVect
     m.cholesky().expect("M positive definite").solve(&(tau - c - g))
 }
 
+/// A torque law `τ(dynamics, q, q̇)`.
+pub type TorqueLaw<'a, D> = dyn FnMut(&mut D, &[Real], &[Real]) -> DVector<Real> + 'a;
+
 /// One RK4 step of `(q, q̇)` under torque `tau(q, q̇)`.
 pub fn rk4<D: Dynamics>(
     d: &mut D,
     q: &[Real],
     qd: &[Real],
     dt: Real,
-    tau: &mut dyn FnMut(&mut D, &[Real], &[Real]) -> DVector<Real>,
+    tau: &mut TorqueLaw<'_, D>,
 ) -> (Vec<Real>, Vec<Real>) {
     let n = q.len();
     let q0 = DVector::from_column_slice(q);
