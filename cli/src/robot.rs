@@ -109,6 +109,24 @@ impl RobotArgs {
         Ok(robot)
     }
 
+    /// Whether the robot file describes a closed-loop robot (cut joints, openSYMORO `Type = 2`).
+    ///
+    /// # Errors
+    /// When the file cannot be read or parsed.
+    pub fn is_closed_loop(&self) -> Result<bool, Error> {
+        Ok(resgen_runtime::parse::is_closed_loop(&self.robot, &self.options()?)?)
+    }
+
+    /// Loads a closed-loop robot (its tree's warnings printed to stderr as by [`RobotArgs::load`]).
+    ///
+    /// # Errors
+    /// When the file cannot be read, parsed or built, or has no loop.
+    pub fn load_closed_loop(&self) -> Result<resgen_runtime::model::closed_loop::ClosedLoopRobot, Error> {
+        let robot = resgen_runtime::parse::load_closed_loop(&self.robot, &self.options()?)?;
+        print_warnings(robot.tree());
+        Ok(robot)
+    }
+
     /// Loads the robot as [`RobotArgs::load`] does, without printing its warnings (for `resgen
     /// info`, which lists them).
     ///
