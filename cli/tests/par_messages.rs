@@ -35,11 +35,33 @@ fn a_parameter_in_a_joint_slot_is_named_in_the_hint() {
 }
 
 #[test]
-fn a_closed_loop_file_is_refused_as_such() {
-    let edits = [("Type = 0", "Type = 2"), ("alpha = {0,0}", "alpha = {0,cos(g12)}")];
-    let got = run("loop.par", &edits, &["info", "loop.par"]);
-    let want = "error: loop.par: key Type: closed-loop structures (Type = 2, line 7) are not supported; describe an \
-                open tree (Type 0 or 1): remove the cut joints and closing frames\n";
+fn a_closed_loop_type_without_cut_joints_says_what_is_missing() {
+    let got = run("loop.par", &[("Type = 0", "Type = 2")], &["info", "loop.par"]);
+    let want = "error: loop.par: key Type: Type = 2 (closed loop) but NJ = NL = 2: the file has no cut joint; give the \
+                cut joints (NJ > NL) and their closing frames, or set Type to 0 or 1\n";
+    assert_eq!(got, (Some(1), want.to_string()));
+}
+
+#[test]
+fn a_closed_loop_robot_where_an_open_tree_is_needed_is_named_as_such() {
+    // The 2R arm closed by a cut joint on link 2 that meets the base: `identify` models open trees.
+    let edits = [
+        ("NJ = 2", "NJ = 3"),
+        ("NF = 2", "NF = 4"),
+        ("Type = 0", "Type = 2"),
+        ("ant = {0,1}", "ant = {0,1,2,0}"),
+        ("sigma = {0,0}", "sigma = {0,0,0,2}"),
+        ("mu = {1,1}", "mu = {1,0,0,0}"),
+        ("d = {0,0.5}", "d = {0,0.5,0.5,0.6}"),
+        ("theta = {th1,th2}", "theta = {th1,th2,th3,0}"),
+        ("gamma = {0,0}", "gamma = {0,0,0,0}"),
+        ("b = {0,0}", "b = {0,0,0,0}"),
+        ("alpha = {0,0}", "alpha = {0,0,0,0}"),
+        ("r = {0,0}", "r = {0,0,0,0}"),
+    ];
+    let got = run("loop.par", &edits, &["excite", "loop.par", "--out", "x.csv"]);
+    let want = "error: loop.par: robot: a closed-loop structure (1 cut joint(s): th3) where an open tree is needed; use \
+                a command that models closed loops (resgen info, eval, simulate, detect); see README \"Closed loops\"\n";
     assert_eq!(got, (Some(1), want.to_string()));
 }
 

@@ -409,8 +409,8 @@ fn malformed_or_unsupported_files_are_errors() {
         (base.replace("XX = {0,0}", "XX = {0,0,0}"), &["key XX", "3 value(s)", "NL = 2"]),
         (base.replace("theta = {th1,th2}", "theta = {th1}"), &["key theta", "1 value(s)", "NF = 2"]),
         (base.replace("NF = 2", "NF = 3"), &["key NF"]),
-        (base.replace("Type = 0", "Type = 2"), &["closed-loop", "not supported"]),
-        (base.replace("NJ = 2", "NJ = 3"), &["key NJ", "closed-loop"]),
+        (base.replace("Type = 0", "Type = 2"), &["key Type", "closed loop", "no cut joint"]),
+        (base.replace("NJ = 2", "NJ = 3"), &["key NJ", "cut joint", "Type is not 2"]),
         (base.replace("Type = 0", "Type = 0\nis_floating = True"), &["key is_floating", "fixed-base"]),
         (base.replace("Type = 0", "Type = 0\nis_mobile = 1"), &["key is_mobile", "fixed-base"]),
         (format!("{base}W0 = {{0,0,0}}\nVP0 = {{0,0,1}}\n"), &["key VP0", "fixed"]),
@@ -645,11 +645,37 @@ fn parameter_files_are_read_and_bad_lines_named() {
 }
 
 #[test]
-fn a_closed_loop_file_is_refused_as_such_before_its_symbols() {
-    let base = fixture("planar2r.par");
-    // The loop's own symbols (a cosine of a passive angle) would otherwise be the first complaint.
-    let text = base.replace("Type = 0", "Type = 2").replace("alpha = {0,0}", "alpha = {0,cos(g12)}");
-    let e = parse(&text).unwrap_err().to_string();
-    assert!(e.contains("key Type") && e.contains("closed-loop"), "{e}");
-    assert!(!e.contains("g12"), "{e}");
+fn closed_loop_structure_errors_name_the_frame_at_fault() {
+    // A closed loop over the 2R arm: cut joint 3 on link 2, closing frame 4 on the base.
+    let base = fixture("planar2r.par")
+        .replace("Type = 0", "Type = 2")
+        .replace("NJ = 2", "NJ = 3")
+        .replace("NF = 2", "NF = 4")
+        .replace("ant = {0,1}", "ant = {0,1,2,0}")
+        .replace("sigma = {0,0}", "sigma = {0,0,0,2}")
+        .replace("mu = {1,1}", "mu = {1,0,0,0}")
+        .replace("gamma = {0,0}", "gamma = {0,0,0,0}")
+        .replace("b = {0,0}", "b = {0,0,0,0}")
+        .replace("alpha = {0,0}", "alpha = {0,0,0,0}")
+        .replace("d = {0,0.5}", "d = {0,0.5,0.5,0.6}")
+        .replace("theta = {th1,th2}", "theta = {th1,th2,th3,0}")
+        .replace("r = {0,0}", "r = {0,0,0,0}");
+    let closed = |text: &str| par::from_str_closed_loop(text, "test.par", &[]).map(|_| ()).map_err(|e| e.to_string());
+    assert_eq!(closed(&base), Ok(()));
+    for (text, needles) in [
+        (base.replace("sigma = {0,0,0,2}", "sigma = {0,0,2,2}"), &["sigma, index 3", "cut joint"][..]),
+        (base.replace("sigma = {0,0,0,2}", "sigma = {0,0,0,0}"), &["sigma, index 4", "must be fixed"]),
+        (base.replace("mu = {1,0,0,0}", "mu = {1,0,1,0}"), &["cut joint \"th3\"", "actuated"]),
+        (base.replace("mu = {1,0,0,0}", "mu = {0,0,0,0}"), &["no joint is active"]),
+        (base.replace("NF = 4", "NF = 3"), &["key NF", "NF = 2·NJ − NL = 4"]),
+        (base.replace("NJ = 3", "NJ = 5"), &["key NJ", "NL ≤ NJ ≤ 2·NL"]),
+    ] {
+        let e = closed(&text).unwrap_err();
+        for n in needles {
+            assert!(e.contains(n), "`{n}` not in: {e}");
+        }
+    }
+    // The open-tree reader refuses it for what it is, naming the cut joint.
+    let e = parse(&base).unwrap_err().to_string();
+    assert!(e.contains("closed-loop structure") && e.contains("th3"), "{e}");
 }

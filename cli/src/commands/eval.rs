@@ -58,6 +58,9 @@ pub enum Backend {
 /// # Errors
 /// As [`read_samples`], [`runtime_json`] and the on-demand build ([`crate::ondemand::build`]).
 pub fn run(args: &EvalArgs) -> Result<(), Error> {
+    if args.robot.is_closed_loop()? {
+        return print_stdout(&closed_loop_json(args)?);
+    }
     let robot = args.robot.load()?;
     let elastic = args.elastic.load(&robot, &args.robot.robot)?;
     if elastic.is_some() {
@@ -78,6 +81,68 @@ pub fn run(args: &EvalArgs) -> Result<(), Error> {
         (None, Backend::Generated) => generated_json(args, &robot)?,
     };
     print_stdout(&json)
+}
+
+/// `resgen eval` on a closed-loop robot: the reduced dynamics in the active joints and the solved
+/// motion of every joint ([`resgen_runtime::eval::closed_loop::report`]); the samples give the
+/// active joints' states.
+///
+/// # Errors
+/// `--elastic`, `--params` or `--backend generated` (not modelled for closed loops), the samples'
+/// errors, and positions at which the loops cannot close.
+fn closed_loop_json(args: &EvalArgs) -> Result<String, Error> {
+    for (given, option) in [
+        (args.elastic.elastic.is_some(), "--elastic"),
+        (args.params.path().is_some(), "--params"),
+        (args.backend == Backend::Generated, "--backend generated"),
+    ] {
+        if given {
+            return Err(Error::ClosedLoopUnsupported {
+                command: "eval",
+                option,
+                why: "closed-loop robots are evaluated by the runtime with rigid joints and the file's parameters \
+                      (a generated crate of a closed-loop robot gives the same reduced model: resgen generate)",
+            });
+        }
+    }
+    let robot = args.robot.load_closed_loop()?;
+    let path = &args.samples;
+    let text = input::read_text(path, input::Kind::Samples).map_err(|source| Error::Read {
+        path: path.to_path_buf(),
+        what: "samples file",
+        source,
+    })?;
+    let samples =
+        Samples::from_json(&text).map_err(|source| Error::SamplesJson { path: path.to_path_buf(), source })?;
+    let names: Vec<String> = robot.active().iter().map(|&j| robot.tree().joints()[j].name.clone()).collect();
+    for (i, st) in samples.samples.iter().enumerate() {
+        for (vector, v) in [("q", &st.q), ("qd", &st.qd), ("qdd", &st.qdd)] {
+            let err = if v.len() != robot.dof() {
+                Some(StateError::Length {
+                    sample: i,
+                    vector,
+                    len: v.len(),
+                    dof: robot.dof(),
+                    robot: format!("{} (closed loop: the active joints)", robot.name()),
+                    joints: names.clone(),
+                })
+            } else {
+                v.iter().enumerate().find(|(_, x)| !x.is_finite()).map(|(k, &x)| StateError::NotFinite {
+                    sample: i,
+                    vector,
+                    index: k,
+                    value: x,
+                })
+            };
+            if let Some(source) = err {
+                return Err(Error::States { file: path.display().to_string(), source });
+            }
+        }
+    }
+    let file = path.display().to_string();
+    let report = resgen_runtime::eval::closed_loop::report(&robot, &samples)
+        .map_err(|source| Error::Eval { file: file.clone(), source })?;
+    to_json(&report, &file)
 }
 
 /// Why `--params` does not apply to elastic joints (shared by the subcommands).

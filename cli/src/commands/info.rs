@@ -47,6 +47,9 @@ pub struct InfoArgs {
 /// # Errors
 /// When the robot cannot be loaded, or the code generator fails (`--ops`).
 pub fn run(args: &InfoArgs) -> Result<(), Error> {
+    if args.robot.is_closed_loop()? {
+        return print_stdout(&closed_loop(args)?);
+    }
     if args.base_params {
         // The model's warnings go to stderr: stdout is the report other programs read.
         let robot = args.robot.load()?;
@@ -63,6 +66,54 @@ pub fn run(args: &InfoArgs) -> Result<(), Error> {
         text.push_str(&crate::ops::section(&robot, elastic_robot.as_ref().map(|e| (e, model)))?);
     }
     print_stdout(&text)
+}
+
+/// `resgen info` of a closed-loop robot: its tree as for an open robot (every tree joint listed,
+/// the degrees of freedom being the active ones), then the active, passive and cut joints and the
+/// loops.
+///
+/// # Errors
+/// `--ops`, `--elastic` or `--base-params` (not modelled for closed loops), and the loading errors.
+fn closed_loop(args: &InfoArgs) -> Result<String, Error> {
+    for (given, option) in [
+        (args.ops, "--ops"),
+        (args.elastic.elastic.is_some(), "--elastic"),
+        (args.base_params, "--base-params"),
+    ] {
+        if given {
+            return Err(Error::ClosedLoopUnsupported {
+                command: "info",
+                option,
+                why: "not available for closed-loop robots (info lists the tree, the active, passive and cut joints and \
+                      the loops)",
+            });
+        }
+    }
+    let robot = resgen_runtime::parse::load_closed_loop(&args.robot.robot, &args.robot.options()?)?;
+    let tree = robot.tree();
+    let dof = format!("{} (the active joints; the tree below has {} joints)", robot.dof(), tree.dof());
+    let mut text = render_with_dof(tree, &dof);
+    let name = |j: usize| tree.joints()[j].name.clone();
+    let names = |v: &[usize]| if v.is_empty() { "none".to_string() } else { v.iter().map(|&j| name(j)).collect::<Vec<_>>().join(", ") };
+    let _ = writeln!(
+        text,
+        "
+closed loops ({} cut joint(s)): {} degree(s) of freedom, the active joints; the passive joints and the cut \
+         joints follow from the loop closure",
+        robot.loops().len(),
+        robot.dof()
+    );
+    let _ = writeln!(text, "  active joints (q order): {}", names(robot.active()));
+    let _ = writeln!(text, "  passive joints (solved): {}", names(robot.passive()));
+    let link = |b: Option<usize>| b.map_or_else(|| tree.root_name().to_string(), |b| tree.bodies()[b].name.clone());
+    let mut rows = vec![["cut joint", "type", "on link", "closes on link", "loop's bodies"].map(String::from).to_vec()];
+    for (l, c) in robot.loops().iter().enumerate() {
+        let bodies: Vec<String> =
+            (0..tree.dof()).filter(|&b| robot.loops_of_body(b).contains(&l)).map(|b| tree.bodies()[b].name.clone()).collect();
+        rows.push(vec![c.name.clone(), c.kind.name().to_string(), link(c.body_a), link(c.body_b), bodies.join(", ")]);
+    }
+    table(&mut text, Some(1), &[Align::Left; 5], &rows);
+    Ok(text)
 }
 
 /// The elastic joints: stiffness, damping, gear ratio, rotor and motor-side inertia, friction, and
@@ -170,8 +221,13 @@ pub fn base_params(robot: &Robot) -> Result<String, Error> {
 
 /// Renders the summary of `robot`.
 pub fn render(robot: &Robot) -> String {
+    render_with_dof(robot, &robot.dof().to_string())
+}
+
+/// [`render`] with the `dof` row's text given (a closed-loop robot's tree is not its DoF).
+fn render_with_dof(robot: &Robot, dof: &str) -> String {
     let mut out = String::new();
-    header(&mut out, robot);
+    header(&mut out, robot, dof);
     joints(&mut out, robot);
     bodies(&mut out, robot);
     frames(&mut out, robot);
@@ -180,12 +236,12 @@ pub fn render(robot: &Robot) -> String {
 }
 
 /// Robot name, source, DoF, gravity, base placement, root link.
-fn header(out: &mut String, robot: &Robot) {
+fn header(out: &mut String, robot: &Robot, dof: &str) {
     let root = robot.root_inertia();
     let mut rows = vec![
         vec!["robot".to_string(), robot.name().to_string()],
         vec!["source".to_string(), robot.source().to_string()],
-        vec!["dof".to_string(), robot.dof().to_string()],
+        vec!["dof".to_string(), dof.to_string()],
         vec!["gravity".to_string(), format!("{} m/s² (world frame)", vec3(&robot.gravity()))],
     ];
     let base = robot.world_x_root();

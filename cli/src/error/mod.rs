@@ -664,6 +664,16 @@ pub enum Error {
         #[source]
         source: Box<ScenarioError>,
     },
+    /// An option that closed-loop robots do not support.
+    #[error("resgen {command} {option}: {why}")]
+    ClosedLoopUnsupported {
+        /// The subcommand.
+        command: &'static str,
+        /// The option.
+        option: &'static str,
+        /// Why, and what to do instead.
+        why: &'static str,
+    },
     /// `--params` where the identified model does not apply.
     #[error("resgen {command} --params {}: {why}", model.display())]
     ParamsUnsupported {

@@ -144,7 +144,16 @@ impl ClosedLoopRobot {
                 "set mu = 1 for the actuated joints",
             ));
         }
-        Ok(ClosedLoopRobot { tree, loops, active, passive })
+        let robot = ClosedLoopRobot { tree, loops, active, passive };
+        if let Some(&j) = robot.passive.iter().find(|&&j| robot.loops_of_body(j).is_empty()) {
+            return Err(ModelError::invalid(
+                &file,
+                format!("joint \"{}\"", robot.tree.joints()[j].name),
+                "the joint is passive (mu = 0) but on no loop, so nothing determines its motion",
+                "make it active (mu = 1), or lock it",
+            ));
+        }
+        Ok(robot)
     }
 
     /// The spanning tree (every tree joint a coordinate; cut joints absent).

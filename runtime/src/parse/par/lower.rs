@@ -317,7 +317,8 @@ fn joints(t: &Table, names: &[String], b: &mut RobotBuilder) {
                 gear_ratio: 1.0,
                 actuated: f.mu[j] != 0,
             };
-            if f.mu[j] == 0 {
+            // In a closed loop (Type = 2) the passive joints are solved from the loop closure.
+            if f.mu[j] == 0 && t.sizes.loops() == 0 {
                 b.warnings.push(Warning {
                     element: format!("joint \"{}\"", names[j]),
                     message: format!(

@@ -1,6 +1,8 @@
 //! Evaluation of every dynamics quantity at given states, in the JSON format of the reference files
 //! (`tests/reference/README.md`): the engine behind `resgen eval`.
 
+pub mod closed_loop;
+
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
@@ -74,6 +76,9 @@ pub struct Evaluation {
     /// The elastic-joint quantities (`resgen eval --elastic`), beside the rigid ones.
     #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
     pub elastic: Option<ElasticEvaluation>,
+    /// A closed-loop robot's solved tree and cut joints, beside the reduced quantities.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub closed_loop: Option<closed_loop::ClosedLoopEvaluation>,
 }
 
 /// The output of `resgen eval`.
@@ -98,6 +103,10 @@ pub struct Report {
     /// The elastic-joint model of the `*_full` quantities (`complete` or `spong`), if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub elastic_model: Option<String>,
+    /// A closed-loop robot's tree, passive and cut joints and loops (its `dof` and `joint_names`
+    /// are the active joints').
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub closed_loop: Option<closed_loop::ClosedLoopInfo>,
     /// One evaluation per input state.
     pub samples: Vec<Evaluation>,
 }
@@ -130,9 +139,20 @@ pub enum EvalError {
         /// Number of motor states.
         motors: usize,
     },
+    /// A closed-loop robot's loops cannot close at a state's active-joint positions.
+    ///
+    /// Occurs with positions outside the mechanism's range, or when the solution from the initial
+    /// guess falls on another assembly branch. Give positions the mechanism can take.
+    #[error("sample {sample}: {message}")]
+    Assembly {
+        /// The state (0-based).
+        sample: usize,
+        /// What failed (the loop and its closure residual).
+        message: String,
+    },
 }
 
-fn rows(m: &nalgebra::DMatrix<Real>) -> Vec<Vec<Real>> {
+pub(crate) fn rows(m: &nalgebra::DMatrix<Real>) -> Vec<Vec<Real>> {
     (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
 }
 
@@ -169,6 +189,7 @@ pub fn evaluate(robot: &Robot, data: &mut Data, s: &State) -> Result<Evaluation,
         fk: fks,
         jacobian: jacs,
         elastic: None,
+        closed_loop: None,
     })
 }
 
@@ -192,6 +213,7 @@ pub fn report(robot: &Robot, samples: &Samples) -> Result<Report, EvalError> {
         gravity: robot.gravity().into(),
         frames: robot.frames().iter().map(|f| f.name.clone()).collect(),
         elastic_model: None,
+        closed_loop: None,
         samples: out,
     })
 }
