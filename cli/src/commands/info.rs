@@ -75,11 +75,9 @@ pub fn run(args: &InfoArgs) -> Result<(), Error> {
 /// # Errors
 /// `--ops`, `--elastic` or `--base-params` (not modelled for closed loops), and the loading errors.
 fn closed_loop(args: &InfoArgs) -> Result<String, Error> {
-    for (given, option) in [
-        (args.ops, "--ops"),
-        (args.elastic.elastic.is_some(), "--elastic"),
-        (args.base_params, "--base-params"),
-    ] {
+    for (given, option) in
+        [(args.ops, "--ops"), (args.elastic.elastic.is_some(), "--elastic"), (args.base_params, "--base-params")]
+    {
         if given {
             return Err(Error::ClosedLoopUnsupported {
                 command: "info",
@@ -94,7 +92,9 @@ fn closed_loop(args: &InfoArgs) -> Result<String, Error> {
     let dof = format!("{} (the active joints; the tree below has {} joints)", robot.dof(), tree.dof());
     let mut text = render_with_dof(tree, &dof);
     let name = |j: usize| tree.joints()[j].name.clone();
-    let names = |v: &[usize]| if v.is_empty() { "none".to_string() } else { v.iter().map(|&j| name(j)).collect::<Vec<_>>().join(", ") };
+    let names = |v: &[usize]| {
+        if v.is_empty() { "none".to_string() } else { v.iter().map(|&j| name(j)).collect::<Vec<_>>().join(", ") }
+    };
     let _ = writeln!(
         text,
         "
@@ -108,8 +108,10 @@ closed loops ({} cut joint(s)): {} degree(s) of freedom, the active joints; the 
     let link = |b: Option<usize>| b.map_or_else(|| tree.root_name().to_string(), |b| tree.bodies()[b].name.clone());
     let mut rows = vec![["cut joint", "type", "on link", "closes on link", "loop's bodies"].map(String::from).to_vec()];
     for (l, c) in robot.loops().iter().enumerate() {
-        let bodies: Vec<String> =
-            (0..tree.dof()).filter(|&b| robot.loops_of_body(b).contains(&l)).map(|b| tree.bodies()[b].name.clone()).collect();
+        let bodies: Vec<String> = (0..tree.dof())
+            .filter(|&b| robot.loops_of_body(b).contains(&l))
+            .map(|b| tree.bodies()[b].name.clone())
+            .collect();
         rows.push(vec![c.name.clone(), c.kind.name().to_string(), link(c.body_a), link(c.body_b), bodies.join(", ")]);
     }
     table(&mut text, Some(1), &[Align::Left; 5], &rows);

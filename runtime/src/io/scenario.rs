@@ -350,11 +350,23 @@ pub enum ScenarioFileError {
 struct Context<'a> {
     file: &'a str,
     robot: &'a Robot,
+    /// A closed-loop robot's active joints (indices into `robot`, its tree): the coordinates.
+    active: Option<&'a [usize]>,
 }
 
 impl Context<'_> {
+    /// Number of coordinates.
     fn n(&self) -> usize {
-        self.robot.dof()
+        self.active.map_or(self.robot.dof(), <[usize]>::len)
+    }
+
+    /// The coordinate of joint `name`.
+    fn joint(&self, name: &str) -> Option<usize> {
+        let j = self.robot.joint_index(name)?;
+        match self.active {
+            Some(active) => active.iter().position(|&a| a == j),
+            None => Some(j),
+        }
     }
 
     fn invalid(&self, source: InvalidValue) -> ScenarioFileError {
@@ -387,7 +399,8 @@ impl Context<'_> {
         key: &'static str,
         by_name: impl FnOnce(&str) -> Result<usize, ScenarioFileError>,
     ) -> Result<usize, ScenarioFileError> {
-        let n = self.n();
+        // Links are the tree's bodies; joints the coordinates.
+        let n = if key == "contact.link" { self.robot.dof() } else { self.n() };
         match (index, name) {
             (Some(i), None) if (1..=n).contains(&i) => Ok(i - 1),
             (Some(index), None) => Err(ScenarioFileError::OutOfRange { file: self.file.into(), key, index, n }),
@@ -486,8 +499,7 @@ impl Context<'_> {
 
     fn fault(&self, x: &FaultFile) -> Result<Fault, ScenarioFileError> {
         let joint = self.index_or_name(x.joint, &x.joint_name, "fault.joint", |name| {
-            self.robot
-                .joint_index(name)
+            self.joint(name)
                 .ok_or_else(|| ScenarioFileError::UnknownJoint { file: self.file.into(), name: name.into() })
         })?;
         let kind = match (x.bias, x.effectiveness, x.total_loss) {
@@ -500,10 +512,12 @@ impl Context<'_> {
     }
 }
 
-fn mid_range(robot: &Robot) -> Vec<Real> {
-    robot
-        .joints()
+fn mid_range(robot: &Robot, active: Option<&[usize]>) -> Vec<Real> {
+    let all: Vec<usize> = (0..robot.dof()).collect();
+    active
+        .unwrap_or(&all)
         .iter()
+        .map(|&i| &robot.joints()[i])
         .map(|j| {
             j.limits.filter(|l| l.lower.is_finite() && l.upper.is_finite()).map_or(0.0, |l| 0.5 * (l.lower + l.upper))
         })
@@ -536,14 +550,48 @@ pub fn parse_in(
     robot: &Robot,
     dir: Option<&Path>,
 ) -> Result<ScenarioFile, ScenarioFileError> {
+    parse_for(text, file, json, robot, None, dir)
+}
+
+/// Reads a scenario file as [`read`] does for a closed-loop robot: every per-joint vector has one
+/// value per active joint (in [`ClosedLoopRobot::active`] order), faults name active joints,
+/// contacts name links of the tree.
+///
+/// # Errors
+/// As [`read`].
+pub fn read_closed_loop(
+    path: impl AsRef<Path>,
+    robot: &crate::model::closed_loop::ClosedLoopRobot,
+) -> Result<ScenarioFile, ScenarioFileError> {
+    let p = path.as_ref();
+    let file = p.display().to_string();
+    let text = crate::input::read_text(p, crate::input::Kind::Scenario)
+        .map_err(|source| ScenarioFileError::Io { file: file.clone(), source })?;
+    let json = p.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
+    let dir = match p.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    parse_for(&text, &file, json, robot.tree(), Some(robot.active()), Some(dir))
+}
+
+/// [`parse_in`], for the coordinates `active` of a closed-loop robot's tree when given.
+fn parse_for(
+    text: &str,
+    file: &str,
+    json: bool,
+    robot: &Robot,
+    active: Option<&[usize]>,
+    dir: Option<&Path>,
+) -> Result<ScenarioFile, ScenarioFileError> {
     let text = crate::input::strip_bom(text);
     let f: File = if json {
         serde_json::from_str(text).map_err(|source| ScenarioFileError::Json { file: file.into(), source })?
     } else {
         toml::from_str(text).map_err(|source| ScenarioFileError::Toml { file: file.into(), source })?
     };
-    let cx = Context { file, robot };
-    let n = robot.dof();
+    let cx = Context { file, robot, active };
+    let n = cx.n();
     let (trajectory, trajectory_file) = match &f.reference {
         Some(ReferenceFile { setpoint: None, sinusoid: None, trajectory: Some(path) }) => {
             (Some(cx.trajectory(path, dir)?), dir.map(|d| d.join(path)))
@@ -552,7 +600,7 @@ pub fn parse_in(
     };
     // A run on a trajectory starts on it unless told otherwise.
     let start = trajectory.as_ref().map(|tr| tr.at(0.0));
-    let q0 = f.q0.clone().unwrap_or_else(|| start.as_ref().map_or_else(|| mid_range(robot), |s| s.0.clone()));
+    let q0 = f.q0.clone().unwrap_or_else(|| start.as_ref().map_or_else(|| mid_range(robot, active), |s| s.0.clone()));
     cx.len(&q0, "q0")?;
     let qd0 = f.qd0.clone().unwrap_or_else(|| start.as_ref().map_or_else(|| vec![0.0; n], |s| s.1.clone()));
     cx.len(&qd0, "qd0")?;
@@ -586,7 +634,14 @@ pub fn parse_in(
         sensors,
         friction: f.friction,
     };
-    crate::sim::check_values(robot, &scenario).map_err(|source| cx.invalid(source))?;
+    match active {
+        Some(active) => {
+            let names: Vec<String> = active.iter().map(|&j| robot.joints()[j].name.clone()).collect();
+            crate::sim::check_values_named(&names, &scenario)
+        }
+        None => crate::sim::check_values(robot, &scenario),
+    }
+    .map_err(|source| cx.invalid(source))?;
     if let Some(m) = &f.model_error {
         crate::sim::check_model_error(m.min, m.max).map_err(|source| cx.invalid(source))?;
     }

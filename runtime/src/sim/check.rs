@@ -97,14 +97,14 @@ fn non_negative(key: &str, value: Real) -> Result<(), InvalidValue> {
 /// Every value of the per-joint vector `key` must be finite (and ≥ 0 when `sign`, at most
 /// `bound` in magnitude when given).
 fn per_joint(
-    robot: &Robot,
+    names: &[String],
     key: &str,
     values: &[Real],
     sign: bool,
     bound: Option<(Real, &'static str)>,
 ) -> Result<(), InvalidValue> {
     for (i, &v) in values.iter().enumerate() {
-        let name = robot.joints().get(i).map_or("?", |j| j.name.as_str());
+        let name = names.get(i).map_or("?", String::as_str);
         let key = format!("{key} (joint {} \"{name}\")", i + 1);
         if sign {
             non_negative(&key, v)?
@@ -216,10 +216,23 @@ pub(crate) fn values(robot: &Robot, s: &Scenario) -> Result<(), InvalidValue> {
     values_with_memory(robot, s, bytes_per_sample(robot.dof()))
 }
 
+/// [`values`] for a robot whose coordinates are the joints `names` (a closed-loop robot's active
+/// joints).
+pub(crate) fn values_named(names: &[String], s: &Scenario) -> Result<(), InvalidValue> {
+    values_of(names, s, bytes_per_sample(names.len()))
+}
+
 /// [`values`] with `bytes` of memory a sample (an elastic robot's samples also hold its motor
 /// side: they count as those of a robot with twice the joints).
 pub(super) fn values_with_memory(robot: &Robot, s: &Scenario, bytes: usize) -> Result<(), InvalidValue> {
-    timing(robot.dof(), bytes, s)?;
+    let names: Vec<String> = robot.joints().iter().map(|j| j.name.clone()).collect();
+    values_of(&names, s, bytes)
+}
+
+/// [`values_with_memory`] with the joints' names in q order.
+fn values_of(names: &[String], s: &Scenario, bytes: usize) -> Result<(), InvalidValue> {
+    let robot = names;
+    timing(names.len(), bytes, s)?;
     let range = Some((STATE_BOUND, "the physical range of the simulator: beyond it a run counts as diverged"));
     per_joint(robot, "q0", &s.q0, false, range)?;
     per_joint(robot, "qd0", &s.qd0, false, range)?;

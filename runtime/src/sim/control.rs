@@ -5,21 +5,20 @@ use nalgebra::{DMatrix, DVector};
 
 use super::Controller;
 use super::error::ScenarioError;
-use crate::Robot;
 use crate::dynamics::{Dynamics, RuntimeDynamics};
 use crate::spatial::Real;
 
 /// The controller: its model of the robot and its work buffers.
-pub(super) struct ControlLaw<'s> {
+pub(super) struct ControlLaw<'s, D = RuntimeDynamics> {
     pub(super) law: &'s Controller,
     pub(super) kp: &'s [Real],
     pub(super) kd: &'s [Real],
-    pub(super) model: RuntimeDynamics,
+    pub(super) model: D,
     pub(super) mq: DMatrix<Real>,
     pub(super) buf: DVector<Real>,
 }
 
-impl ControlLaw<'_> {
+impl<D: Dynamics> ControlLaw<'_, D> {
     /// The commanded torque at measured `(qm, q̇m)` for the desired `(q_d, q̇_d, q̈_d)` (zero on
     /// unactuated joints).
     ///
@@ -27,7 +26,7 @@ impl ControlLaw<'_> {
     /// [`ScenarioError::Dimension`] only (the sizes are checked before the run).
     pub(super) fn torque(
         &mut self,
-        plant: &Robot,
+        actuated: &[bool],
         qm: &[Real],
         qdm: &[Real],
         desired: &(Vec<Real>, Vec<Real>, Vec<Real>),
@@ -54,9 +53,9 @@ impl ControlLaw<'_> {
                 }
             }
         }
-        for (i, j) in plant.joints().iter().enumerate() {
-            if !j.drive.actuated {
-                tau[i] = 0.0;
+        for (t, &a) in tau.iter_mut().zip(actuated) {
+            if !a {
+                *t = 0.0;
             }
         }
         Ok(tau)

@@ -324,6 +324,18 @@ pub enum ScenarioError {
         /// Its value.
         value: Real,
     },
+    /// A closed-loop robot's loops could not close at time `t` (the motion left the mechanism's
+    /// range or passed a singular configuration, where the passive joints are undetermined).
+    ///
+    /// Lower the gains or the contact forces, or move the reference away from the mechanism's
+    /// singular configurations.
+    #[error("scenario: t = {t} s: the closed loops: {message}")]
+    LoopClosure {
+        /// Time (s).
+        t: Real,
+        /// What failed ([`LoopError`](crate::dynamics::closed_loop::LoopError)'s message).
+        message: String,
+    },
     /// Computed torque was asked of an elastic-joint robot.
     ///
     /// The computed-torque law linearizes the rigid model; an elastic robot needs its own

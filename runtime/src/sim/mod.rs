@@ -17,6 +17,7 @@
 //! size chosen for the stiffest joint); `trajectory`: sampled references ([`Trajectory`]).
 
 mod check;
+mod closed_loop;
 mod control;
 mod elastic;
 mod error;
@@ -29,7 +30,10 @@ pub use self::check::{
     MAX_DURATION, MAX_STEPS, MIN_CONTROL_DT, SAMPLE_MEMORY, STATE_BOUND, bytes_per_sample, max_samples,
 };
 #[cfg(feature = "io")]
-pub(crate) use self::check::{model_error as check_model_error, values as check_values};
+pub(crate) use self::check::{
+    model_error as check_model_error, values as check_values, values_named as check_values_named,
+};
+pub use self::closed_loop::simulate_closed_loop;
 use self::control::ControlLaw;
 pub use self::elastic::{ElasticMeasurement, ElasticRun, STEP_RATE, simulate_elastic};
 pub use self::error::{InvalidValue, Problem, ScenarioError, Singularity};
@@ -291,7 +295,8 @@ fn sample(
     finite(plant, t, &qm, "measured position q", "sensors.q_noise or encoder_step is too large")?;
     finite(plant, t, &qdm, "measured velocity q̇", "sensors.qd_noise is too large")?;
     // Control (on measurements, with the controller's model).
-    let tau = control.torque(plant, &qm, &qdm, &scenario.reference.at(t, n))?;
+    let actuated: Vec<bool> = plant.joints().iter().map(|j| j.drive.actuated).collect();
+    let tau = control.torque(&actuated, &qm, &qdm, &scenario.reference.at(t, n))?;
     finite(
         plant,
         t,

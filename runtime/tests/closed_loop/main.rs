@@ -2,6 +2,7 @@
 //! their invariants, each checked by finite differences along the constraint manifold (an
 //! independent route: only positions are solved there, no velocity or acceleration formula).
 
+mod detection;
 mod simulation;
 
 use nalgebra::{DMatrix, DVector};
