@@ -33,6 +33,11 @@ pub struct RobotArgs {
     /// error).
     #[arg(long = "param-file", value_name = "FILE")]
     pub param_file: Option<PathBuf>,
+    /// Closed-loop robots: the starting value of a passive or cut joint for solving the loops (rad
+    /// or m), which picks the mechanism's assembly (e.g. a parallelogram rather than its crossed
+    /// twin); repeatable; the others start at 0.
+    #[arg(long = "assembly", value_name = "NAME=VALUE", value_parser = parse_assignment)]
+    pub assembly: Vec<(String, Real)>,
 }
 
 impl RobotArgs {
@@ -42,9 +47,11 @@ impl RobotArgs {
     /// # Errors
     /// The message for clap's usage error, naming the option, the name and both values.
     pub fn check_repeats(&self) -> Result<(), String> {
-        for (option, what, list) in
-            [("--lock", "lock each joint once", &self.locks), ("--param", "give each parameter once", &self.params)]
-        {
+        for (option, what, list) in [
+            ("--lock", "lock each joint once", &self.locks),
+            ("--param", "give each parameter once", &self.params),
+            ("--assembly", "give each joint's starting value once", &self.assembly),
+        ] {
             for (k, (name, value)) in list.iter().enumerate() {
                 if let Some((_, first)) = list[..k].iter().find(|(n, _)| n == name) {
                     return Err(format!(
@@ -87,6 +94,7 @@ impl RobotArgs {
     /// # Errors
     /// When the file cannot be read, parsed or built, or a lock or parameter does not apply.
     pub fn load(&self) -> Result<Robot, Error> {
+        self.refuse_assembly()?;
         let robot = self.load_quiet()?;
         print_warnings(&robot);
         Ok(robot)
@@ -109,6 +117,23 @@ impl RobotArgs {
         Ok(robot)
     }
 
+    /// `--assembly` on a robot without loops is an error (nothing would use it).
+    ///
+    /// # Errors
+    /// [`resgen_runtime::ModelError::Invalid`] naming the first `--assembly`.
+    fn refuse_assembly(&self) -> Result<(), Error> {
+        match self.assembly.first() {
+            Some((name, value)) => Err(resgen_runtime::ModelError::invalid(
+                self.robot.display().to_string(),
+                format!("--assembly {name}={value}"),
+                "the robot has no closed loop, so no passive joint to solve",
+                "drop --assembly (it applies to closed-loop robots)",
+            )
+            .into()),
+            None => Ok(()),
+        }
+    }
+
     /// Whether the robot file describes a closed-loop robot (cut joints, openSYMORO `Type = 2`).
     ///
     /// # Errors
@@ -122,7 +147,8 @@ impl RobotArgs {
     /// # Errors
     /// When the file cannot be read, parsed or built, or has no loop.
     pub fn load_closed_loop(&self) -> Result<resgen_runtime::model::closed_loop::ClosedLoopRobot, Error> {
-        let robot = resgen_runtime::parse::load_closed_loop(&self.robot, &self.options()?)?;
+        let robot =
+            resgen_runtime::parse::load_closed_loop(&self.robot, &self.options()?)?.with_assembly(&self.assembly)?;
         print_warnings(robot.tree());
         Ok(robot)
     }
@@ -133,6 +159,7 @@ impl RobotArgs {
     /// # Errors
     /// As [`RobotArgs::load`].
     pub fn load_quiet(&self) -> Result<Robot, Error> {
+        self.refuse_assembly()?;
         Ok(load(&self.robot, &self.options()?)?)
     }
 
@@ -142,6 +169,7 @@ impl RobotArgs {
     /// # Errors
     /// As [`RobotArgs::load`].
     pub fn load_with_description(&self) -> Result<(RobotBuilder, Robot), Error> {
+        self.refuse_assembly()?;
         let description = load_description(&self.robot, &self.options()?)?;
         let robot = description.build()?;
         print_warnings(&robot);

@@ -65,6 +65,22 @@ pub fn run(args: &SimulateArgs) -> Result<(), Error> {
         ],
         &outputs,
     )?;
+    if args.robot.is_closed_loop()? {
+        if args.elastic.elastic.is_some() || args.params.path().is_some() {
+            return Err(Error::ClosedLoopUnsupported {
+                command: "simulate",
+                option: if args.params.path().is_some() { "--params" } else { "--elastic" },
+                why: "closed-loop robots are simulated with rigid joints and the robot file's parameters",
+            });
+        }
+        let (log, truth) = simulate_closed_loop_files(args, &outputs)?;
+        write(&args.out, &log)?;
+        if let Some(path) = &args.truth {
+            write(path, &truth)?;
+        }
+        eprintln!("resgen simulate: wrote {} (closed loop: the active joints)", args.out.display());
+        return Ok(());
+    }
     let (description, robot) = args.robot.load_with_description()?;
     let (log, truth) = match args.elastic.load(&robot, &args.robot.robot)? {
         Some(elastic) => {
@@ -140,6 +156,30 @@ pub fn simulate_files(
     };
     let samples = simulate(robot, &controller_model, &sf.scenario).map_err(failed)?;
     let log = Log::from_samples(&samples, with_velocity);
+    Ok((log.to_csv(), truth_csv(&samples, &sf.scenario)))
+}
+
+/// Simulates a closed-loop robot (the scenario's vectors over its active joints, contacts on the
+/// tree's links); returns the log and ground-truth CSVs as [`simulate_files`] does.
+///
+/// # Errors
+/// As [`simulate_files`].
+fn simulate_closed_loop_files(args: &SimulateArgs, outputs: &[NamedPath<'_>]) -> Result<(String, String), Error> {
+    let description = resgen_runtime::parse::load_description(&args.robot.robot, &args.robot.options()?)?;
+    let robot = args.robot.load_closed_loop()?;
+    let sf = scenario::read_closed_loop(&args.scenario, &robot)?;
+    if let Some(file) = &sf.trajectory_file {
+        crate::output::check_outputs(&[("the scenario's reference.trajectory", Some(file))], outputs)?;
+    }
+    let failed = |source| Error::Simulate { scenario: args.scenario.clone(), source };
+    let model = match sf.model_error {
+        Some(m) => {
+            resgen_runtime::sim::closed_loop_with_model_error(&description, m.min, m.max, m.seed).map_err(failed)?
+        }
+        None => robot.clone(),
+    };
+    let samples = resgen_runtime::sim::simulate_closed_loop(&robot, &model, &sf.scenario).map_err(failed)?;
+    let log = Log::from_samples(&samples, !args.no_velocity);
     Ok((log.to_csv(), truth_csv(&samples, &sf.scenario)))
 }
 

@@ -159,7 +159,7 @@ pub fn detect_elastic<E: ElasticDynamics + ?Sized, D: Dynamics + ?Sized>(
     if let Some(r_low) = &r_low {
         classify::classify(&mut found, &trace, r_low, options.gain);
     }
-    localize::localize(robot.robot(), links, log, &trace, &mut found);
+    localize::localize(robot.robot().bodies(), robot.robot().dof(), links, log, &trace, &mut found);
     Ok(Detection {
         events: found,
         trace,

@@ -60,6 +60,14 @@ pub struct Event {
     /// Sample of the event's residual peak (where force and point are estimated).
     #[serde(skip)]
     pub isolation_sample: usize,
+    /// A closed-loop robot's collision: the cut joints of the loops whose cycle contains `link`
+    /// (empty: the link is on an open sub-chain).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub loops: Option<Vec<String>>,
+    /// A closed-loop robot's collision: every link on which some wrench explains the residual
+    /// (`link` is the most specific of them).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub candidates: Option<Vec<String>>,
 }
 
 impl Event {
@@ -76,6 +84,8 @@ impl Event {
             point_kind: None,
             wrench_rank: None,
             isolation_sample: k,
+            loops: None,
+            candidates: None,
         }
     }
 }

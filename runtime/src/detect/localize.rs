@@ -5,7 +5,6 @@ use serde::Serialize;
 
 use super::Trace;
 use super::events::{Event, EventKind};
-use crate::Robot;
 use crate::dynamics::Dynamics;
 use crate::io::log::Log;
 use crate::observers::contact::{self, ContactEstimator};
@@ -35,17 +34,20 @@ impl From<contact::PointKind> for PointKind {
 
 /// Sets force, point, point kind and wrench rank of every collision and contact in `events`
 /// whose estimate succeeds and is finite (at sample `isolation_sample` of `log` and `trace`).
+/// `bodies` are the bodies the events' `link` indexes (with their collision geometry), `dof` the
+/// dynamics' number of coordinates.
 pub(super) fn localize<D: Dynamics + ?Sized>(
-    robot: &Robot,
+    bodies: &[crate::model::Body],
+    dof: usize,
     dynamics: &mut D,
     log: &Log,
     trace: &Trace,
     events: &mut [Event],
 ) {
-    let mut estimator = ContactEstimator::new(robot.dof());
+    let mut estimator = ContactEstimator::new(dof);
     for e in events.iter_mut().filter(|e| matches!(e.kind, EventKind::Collision | EventKind::Contact)) {
         let (b, k) = (e.link, e.isolation_sample);
-        let Some(body) = robot.bodies().get(b) else { continue };
+        let Some(body) = bodies.get(b) else { continue };
         let Ok(loc) = estimator.localize(dynamics, b, &body.collisions, &log.q[k], &trace.r[k]) else {
             continue;
         };

@@ -45,6 +45,7 @@
 
 mod calibration;
 mod classify;
+mod closed_loop;
 pub mod elastic;
 mod error;
 mod events;
@@ -54,6 +55,7 @@ mod select;
 mod thresholds;
 
 pub use calibration::calibration_data;
+pub use closed_loop::{ISOLATION_FIT, coordinates as closed_loop_coordinates, detect_closed_loop};
 pub use error::DetectError;
 pub use events::{Event, EventKind};
 pub use localize::PointKind;
@@ -194,6 +196,18 @@ pub fn detect<D: Dynamics + ?Sized>(
     log: &Log,
     options: &Options,
 ) -> Result<Detection, DetectError> {
+    detect_in(robot, dynamics, log, options, None)
+}
+
+/// [`detect`] with `robot` standing for the coordinates of the closed-loop robot `closed` when
+/// given (its names, drives), whose collisions are then isolated on the tree's bodies.
+fn detect_in<D: Dynamics + ?Sized>(
+    robot: &Robot,
+    dynamics: &mut D,
+    log: &Log,
+    options: &Options,
+    closed: Option<&crate::model::closed_loop::ClosedLoopRobot>,
+) -> Result<Detection, DetectError> {
     let dt = check(robot, log, options)?;
     let (choice, run) = select::select(robot, dynamics, log, dt, options)?;
     let thresholds = thresholds::momentum(&options.thresholds, &run.trace, robot.dof());
@@ -204,7 +218,13 @@ pub fn detect<D: Dynamics + ?Sized>(
     if let Some(r_low) = &run.low_gain {
         classify::classify(&mut events, &run.trace, r_low, options.gain);
     }
-    localize::localize(robot, dynamics, log, &run.trace, &mut events);
+    match closed {
+        None => localize::localize(robot.bodies(), robot.dof(), dynamics, log, &run.trace, &mut events),
+        Some(cl) => {
+            closed_loop::isolate(cl, dynamics, log, &run.trace, &mut events);
+            localize::localize(cl.tree().bodies(), cl.dof(), dynamics, log, &run.trace, &mut events);
+        }
+    }
     Ok(Detection {
         events,
         trace: run.trace,

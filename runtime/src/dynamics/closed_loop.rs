@@ -175,7 +175,7 @@ const NO_ASSEMBLY: &str =
 
 impl<D: Dynamics, K: LoopKinematics> ClosedLoopDynamics<D, K> {
     /// The reduced dynamics of `robot` from its tree's dynamics and loop kinematics; the initial
-    /// guess of the passive solution is `q = 0` for every passive and cut joint.
+    /// guess of the passive solution is the robot's ([`ClosedLoopRobot::initial_guess`]).
     ///
     /// # Errors
     /// When `tree` or `loops` do not have `robot`'s tree size or number of cut joints.
@@ -206,7 +206,7 @@ impl<D: Dynamics, K: LoopKinematics> ClosedLoopDynamics<D, K> {
             unknown,
             rotational,
             names,
-            guess: DVector::zeros(nx),
+            guess: DVector::from_column_slice(robot.initial_guess()),
             last: None,
             q_t: vec![0.0; n],
             q_c: vec![0.0; nc],
@@ -246,11 +246,6 @@ impl<D: Dynamics, K: LoopKinematics> ClosedLoopDynamics<D, K> {
     /// The tree's dynamics.
     pub fn tree_dynamics(&mut self) -> &mut D {
         &mut self.tree
-    }
-
-    /// Number of tree bodies (the body indices of [`Dynamics::body_pose`]).
-    pub fn bodies(&self) -> usize {
-        self.q_t.len()
     }
 
     /// Solves the passive tree joints and the cut joints for active-joint positions `q_a`; returns
@@ -556,6 +551,11 @@ impl<D: Dynamics, K: LoopKinematics> ClosedLoopDynamics<D, K> {
 impl<D: Dynamics, K: LoopKinematics> Dynamics for ClosedLoopDynamics<D, K> {
     fn dof(&self) -> usize {
         self.active.len()
+    }
+
+    /// The tree's bodies.
+    fn bodies(&self) -> usize {
+        self.q_t.len()
     }
 
     fn mass_matrix(&mut self, q: &[Real], m: &mut DMatrix<Real>) -> Result<(), DimensionError> {

@@ -57,6 +57,13 @@ pub trait Dynamics {
     /// Number of degrees of freedom `n`.
     fn dof(&self) -> usize;
 
+    /// Number of bodies [`body_pose`](Self::body_pose) and [`point_jacobian`](Self::point_jacobian)
+    /// accept: `n` for a tree (body `i` is moved by joint `i`); a closed-loop robot's tree bodies
+    /// ([`closed_loop::ClosedLoopDynamics`]).
+    fn bodies(&self) -> usize {
+        self.dof()
+    }
+
     /// Joint-space inertia matrix `M(q)` into `m` (`n × n`).
     fn mass_matrix(&mut self, q: &[Real], m: &mut DMatrix<Real>) -> Result<(), DimensionError>;
 

@@ -79,6 +79,8 @@ pub struct ClosedLoopRobot {
     loops: Vec<LoopClosure>,
     active: Vec<usize>,
     passive: Vec<usize>,
+    /// Initial guess of the passive solution: passive tree joints, then cut joints.
+    guess: Vec<Real>,
 }
 
 impl ClosedLoopRobot {
@@ -144,7 +146,8 @@ impl ClosedLoopRobot {
                 "set mu = 1 for the actuated joints",
             ));
         }
-        let robot = ClosedLoopRobot { tree, loops, active, passive };
+        let guess = vec![0.0; passive.len() + loops.len()];
+        let robot = ClosedLoopRobot { tree, loops, active, passive, guess };
         if let Some(&j) = robot.passive.iter().find(|&&j| robot.loops_of_body(j).is_empty()) {
             return Err(ModelError::invalid(
                 &file,
@@ -154,6 +157,50 @@ impl ClosedLoopRobot {
             ));
         }
         Ok(robot)
+    }
+
+    /// The initial guess of the passive solution (the assembly branch the solution starts from):
+    /// the passive tree joints' values ([`passive`](Self::passive) order), then the cut joints'
+    /// (0 for every joint unless set by [`with_assembly`](Self::with_assembly)).
+    pub fn initial_guess(&self) -> &[Real] {
+        &self.guess
+    }
+
+    /// The robot with the initial guess of the passive solution set for the named passive tree
+    /// joints and cut joints (`NAME = VALUE` in rad or m; the others keep theirs): which assembly of
+    /// the mechanism (e.g. a parallelogram or its crossed twin) the solution starts from.
+    ///
+    /// # Errors
+    /// [`ModelError::Invalid`] for a name that is not a passive or cut joint, or a non-finite value.
+    pub fn with_assembly(mut self, values: &[(String, Real)]) -> Result<Self, ModelError> {
+        for (name, value) in values {
+            let element = format!("--assembly {name}={value}");
+            if !value.is_finite() {
+                return Err(ModelError::invalid(
+                    self.tree.source(),
+                    element,
+                    "the value is not finite",
+                    "give a number",
+                ));
+            }
+            let slot = self
+                .passive
+                .iter()
+                .position(|&j| self.tree.joints()[j].name == *name)
+                .or_else(|| self.loops.iter().position(|c| c.name == *name).map(|l| self.passive.len() + l));
+            let Some(slot) = slot else {
+                let mut names: Vec<&str> = self.passive.iter().map(|&j| self.tree.joints()[j].name.as_str()).collect();
+                names.extend(self.loops.iter().map(|c| c.name.as_str()));
+                return Err(ModelError::invalid(
+                    self.tree.source(),
+                    element,
+                    format!("`{name}` is not a passive or cut joint"),
+                    format!("name one of {}", names.join(", ")),
+                ));
+            };
+            self.guess[slot] = *value;
+        }
+        Ok(self)
     }
 
     /// The spanning tree (every tree joint a coordinate; cut joints absent).

@@ -349,6 +349,30 @@ pub(super) fn measure_positions(rng: &mut SplitMix64, values: &[Real], sigma: Re
 /// [`ScenarioError::Invalid`] unless `0 ≤ lo ≤ hi < 1` (keys `model_error.min` and `.max`), and
 /// [`ScenarioError::PerturbedModel`] when the perturbed description does not build.
 pub fn with_model_error(description: &RobotBuilder, lo: Real, hi: Real, seed: u64) -> Result<Robot, ScenarioError> {
+    perturbed_description(description, lo, hi, seed)?.build().map_err(ScenarioError::PerturbedModel)
+}
+
+/// The closed-loop robot of `description` with the model error of [`with_model_error`] (the
+/// links' inertial parameters perturbed, the kinematics and loops unchanged).
+///
+/// # Errors
+/// As [`with_model_error`].
+pub fn closed_loop_with_model_error(
+    description: &RobotBuilder,
+    lo: Real,
+    hi: Real,
+    seed: u64,
+) -> Result<crate::model::closed_loop::ClosedLoopRobot, ScenarioError> {
+    perturbed_description(description, lo, hi, seed)?.build_closed_loop().map_err(ScenarioError::PerturbedModel)
+}
+
+/// `description` with the model error of [`with_model_error`].
+fn perturbed_description(
+    description: &RobotBuilder,
+    lo: Real,
+    hi: Real,
+    seed: u64,
+) -> Result<RobotBuilder, ScenarioError> {
     check::model_error(lo, hi)?;
     let mut d = description.clone();
     let mut rng = SplitMix64::new(seed);
@@ -362,5 +386,5 @@ pub fn with_model_error(description: &RobotBuilder, lo: Real, hi: Real, seed: u6
         let (com, ic) = (i.com().unwrap_or_else(Vec3::zeros), i.i_com());
         l.inertia = Inertia::from_com(i.mass * fm, &(com * fc), &(ic * fi));
     }
-    d.build().map_err(ScenarioError::PerturbedModel)
+    Ok(d)
 }

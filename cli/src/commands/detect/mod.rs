@@ -188,6 +188,9 @@ pub fn run(args: &DetectArgs) -> Result<(), Error> {
             &[("--residuals", args.residuals.as_deref()), ("--plot", args.plot.as_deref())],
         )?;
     }
+    if args.robot.is_closed_loop()? {
+        return run_closed_loop(args);
+    }
     let robot = args.robot.load()?;
     let elastic = args.elastic.load(&robot, &args.robot.robot)?;
     if elastic.is_some() {
@@ -223,6 +226,42 @@ pub fn run(args: &DetectArgs) -> Result<(), Error> {
     }
     if let Some(path) = &args.plot {
         plot::plot(&det, &robot, path)?;
+    }
+    print_stdout(&events)
+}
+
+/// `resgen detect` on a closed-loop robot: the log holds the active joints; collisions are
+/// isolated on the tree's links, with their loop (`loops`) and the links that explain the residual
+/// (`candidates`).
+///
+/// # Errors
+/// `--elastic`, `--params` or `--residual` (not modelled for closed loops), and as [`run`].
+fn run_closed_loop(args: &DetectArgs) -> Result<(), Error> {
+    for (given, option) in [
+        (args.elastic.elastic.is_some(), "--elastic"),
+        (args.params.path().is_some(), "--params"),
+        (args.residual.is_some(), "--residual"),
+    ] {
+        if given {
+            return Err(Error::ClosedLoopUnsupported {
+                command: "detect",
+                option,
+                why: "closed-loop robots are monitored with rigid joints and the robot file's parameters",
+            });
+        }
+    }
+    let robot = args.robot.load_closed_loop()?;
+    let log = Log::read(&args.log, robot.dof())?;
+    let options = args.options(&log)?;
+    let det = resgen_runtime::detect::detect_closed_loop(&robot, &log, &options)
+        .map_err(|source| Error::Detect { log: args.log.clone(), source })?;
+    let events = events_json(&det)?;
+    summarize(args, &options, &det);
+    if let Some(path) = &args.residuals {
+        crate::output::write_output(path, residuals_csv(&det).as_bytes())?;
+    }
+    if let Some(path) = &args.plot {
+        plot::plot(&det, &resgen_runtime::detect::closed_loop_coordinates(&robot), path)?;
     }
     print_stdout(&events)
 }

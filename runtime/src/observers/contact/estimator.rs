@@ -119,10 +119,10 @@ impl ContactEstimator {
         &self.weights
     }
 
-    fn check(&self, q: &[Real], r: &[Real], body: usize) -> Result<(), ContactError> {
+    fn check(&self, q: &[Real], r: &[Real], body: usize, bodies: usize) -> Result<(), ContactError> {
         check_len("q", q.len(), self.n)?;
         check_len("r", r.len(), self.n)?;
-        check_body(body, self.n)?;
+        check_body(body, bodies)?;
         check_finite("q", q)?;
         check_finite("r", r)?;
         Ok(())
@@ -140,7 +140,7 @@ impl ContactEstimator {
         q: &[Real],
         r: &[Real],
     ) -> Result<NormalEquations, ContactError> {
-        self.check(q, r, body)?;
+        self.check(q, r, body, dynamics.bodies())?;
         check_len("dynamics dof", dynamics.dof(), self.n)?;
         let world_x_body = dynamics.body_pose(body, q)?;
         dynamics.point_jacobian(body, &Vec3::zeros(), q, &mut self.jac)?;
