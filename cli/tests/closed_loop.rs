@@ -49,7 +49,8 @@ fn eval_reports_the_reduced_model_and_the_solved_joints() {
         r#"{"samples":[{"q":[0.1,0.2,0.1,0,0.3,-0.2],"qd":[0.3,-0.2,0.1,0.5,0.2,0.4],"qdd":[1,0,-1,0.5,0,2]}]}"#,
     )
     .unwrap();
-    let v: Value = serde_json::from_str(&stdout(&resgen(&["eval", SR400, "--samples", samples.to_str().unwrap()]))).unwrap();
+    let v: Value =
+        serde_json::from_str(&stdout(&resgen(&["eval", SR400, "--samples", samples.to_str().unwrap()]))).unwrap();
     assert_eq!(v["dof"], 6);
     assert_eq!(v["closed_loop"]["cut_joints"], serde_json::json!(["th9"]));
     let s = &v["samples"][0];

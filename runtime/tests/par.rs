@@ -663,7 +663,11 @@ fn closed_loop_structure_errors_name_the_frame_at_fault() {
     let closed = |text: &str| par::from_str_closed_loop(text, "test.par", &[]).map(|_| ()).map_err(|e| e.to_string());
     assert_eq!(closed(&base), Ok(()));
     for (text, needles) in [
-        (base.replace("sigma = {0,0,0,2}", "sigma = {0,0,2,2}"), &["sigma, index 3", "cut joint"][..]),
+        (
+            base.replace("sigma = {0,0,0,2}", "sigma = {0,0,2,2}")
+                .replace("theta = {th1,th2,th3,0}", "theta = {th1,th2,0,0}"),
+            &["sigma, index 3", "cut joint"][..],
+        ),
         (base.replace("sigma = {0,0,0,2}", "sigma = {0,0,0,0}"), &["sigma, index 4", "must be fixed"]),
         (base.replace("mu = {1,0,0,0}", "mu = {1,0,1,0}"), &["cut joint \"th3\"", "actuated"]),
         (base.replace("mu = {1,0,0,0}", "mu = {0,0,0,0}"), &["no joint is active"]),

@@ -32,6 +32,64 @@ struct Table {
     tool: Option<[[Real; 4]; 4]>,
     #[serde(default)]
     link: Vec<Row>,
+    #[serde(default)]
+    cut: Vec<Cut>,
+}
+
+/// A cut joint closing a loop (modified convention, Khalil–Kleinfinger as in openSYMORO): on link
+/// `parent`, placed by `Rz(γ)·Tz(b)·Rx(α)·Tx(a)·Rz(θ)·Tz(d)` and moved by its variable; its closing
+/// frame is fixed on link `closes_on` at `closing`'s parameters; the loop is closed when the two
+/// frames coincide.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Cut {
+    name: Option<String>,
+    joint: RowJoint,
+    parent: String,
+    #[serde(default)]
+    gamma: Real,
+    #[serde(default)]
+    b: Real,
+    alpha: Real,
+    a: Real,
+    #[serde(default)]
+    theta: Real,
+    d: Real,
+    #[serde(default)]
+    offset: Real,
+    closes_on: String,
+    closing: Closing,
+    actuated: Option<bool>,
+}
+
+/// The closing frame of a cut joint, in its link's frame: `Rz(γ)·Tz(b)·Rx(α)·Tx(a)·Rz(θ)·Tz(d)`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Closing {
+    #[serde(default)]
+    gamma: Real,
+    #[serde(default)]
+    b: Real,
+    #[serde(default)]
+    alpha: Real,
+    #[serde(default)]
+    a: Real,
+    #[serde(default)]
+    theta: Real,
+    #[serde(default)]
+    d: Real,
+}
+
+/// `Rz(γ)·Tz(b)·Rx(α)·Tx(a)·Rz(θ)·Tz(d)` (Khalil & Kleinfinger 1986).
+fn kk(gamma: Real, b: Real, alpha: Real, a: Real, theta: Real, d: Real) -> Transform {
+    let tz = |v: Real| Transform::from_translation(Vec3::new(0.0, 0.0, v));
+    let tx = |v: Real| Transform::from_translation(Vec3::new(v, 0.0, 0.0));
+    Transform::from_rotation(rot_z(gamma))
+        .compose(&tz(b))
+        .compose(&Transform::from_rotation(rot_x(alpha)))
+        .compose(&tx(a))
+        .compose(&Transform::from_rotation(rot_z(theta)))
+        .compose(&tz(d))
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -53,6 +111,11 @@ enum RowJoint {
 struct Row {
     name: Option<String>,
     joint: RowJoint,
+    parent: Option<String>,
+    #[serde(default)]
+    gamma: Real,
+    #[serde(default)]
+    b: Real,
     a: Real,
     alpha: Real,
     d: Real,
@@ -85,7 +148,7 @@ struct Row {
 impl Row {
     /// Every number of the row is finite.
     fn is_finite(&self) -> bool {
-        let nums = [self.a, self.alpha, self.d, self.theta, self.offset];
+        let nums = [self.a, self.alpha, self.d, self.theta, self.offset, self.gamma, self.b];
         nums.iter().chain(self.com.iter()).chain(self.inertia.iter()).all(|v| v.is_finite())
             && self.mass.is_none_or(|m| m.is_finite())
     }
@@ -106,9 +169,7 @@ impl Row {
                 JointKind::Prismatic => (rz(th).compose(&tz(dd)), tx(self.a).compose(&rx(self.alpha))),
                 _ => (rz(th), tz(dd).compose(&tx(self.a)).compose(&rx(self.alpha))),
             },
-            Convention::Modified => {
-                (rx(self.alpha).compose(&tx(self.a)).compose(&rz(th)).compose(&tz(dd)), Transform::identity())
-            }
+            Convention::Modified => (kk(self.gamma, self.b, self.alpha, self.a, th, dd), Transform::identity()),
         }
     }
 
@@ -198,6 +259,53 @@ fn elastic_rows(b: &mut RobotBuilder, table: &Table, pre: &[Transform], file: &s
     Ok(())
 }
 
+/// The `[[cut]]` tables as the description's loops (modified convention only).
+fn cuts(b: &mut RobotBuilder, table: &Table, links: &[String], file: &str) -> Result<(), ModelError> {
+    for (k, c) in table.cut.iter().enumerate() {
+        let name = c.name.clone().unwrap_or_else(|| format!("cut{}", k + 1));
+        let element = format!("[[cut]] {} (\"{name}\")", k + 1);
+        if table.convention != Convention::Modified {
+            return Err(ModelError::invalid(
+                file,
+                element,
+                "closed loops are described in the modified convention (Khalil–Kleinfinger, as openSYMORO)",
+                "use convention = \"modified\" for a robot with cut joints",
+            ));
+        }
+        for link in [&c.parent, &c.closes_on] {
+            if link != BASE_LINK && !links.contains(link) {
+                return Err(ModelError::invalid(
+                    file,
+                    element,
+                    format!("\"{link}\" is not the base or a link of the table"),
+                    "name links of the [[link]] rows (or the base)",
+                ));
+            }
+        }
+        let g = &c.closing;
+        let nums = [c.gamma, c.b, c.alpha, c.a, c.theta, c.d, c.offset, g.gamma, g.b, g.alpha, g.a, g.theta, g.d];
+        if nums.iter().any(|v| !v.is_finite()) {
+            return Err(ModelError::invalid(file, element, "a number is not finite", "give finite values"));
+        }
+        let kind = match c.joint {
+            RowJoint::Revolute => JointKind::Revolute,
+            RowJoint::Prismatic => JointKind::Prismatic,
+        };
+        let (th, dd) = if kind == JointKind::Prismatic { (c.theta, c.d + c.offset) } else { (c.theta + c.offset, c.d) };
+        b.loops.push(crate::model::closed_loop::LoopSpec {
+            name,
+            kind,
+            link_a: c.parent.clone(),
+            a_x_joint: kk(c.gamma, c.b, c.alpha, c.a, th, dd),
+            axis: Vec3::z(),
+            link_b: c.closes_on.clone(),
+            b_x_frame: kk(g.gamma, g.b, g.alpha, g.a, g.theta, g.d),
+            actuated: c.actuated.unwrap_or(false),
+        });
+    }
+    Ok(())
+}
+
 /// Name of the root link of a DH robot.
 pub const BASE_LINK: &str = "base";
 
@@ -230,7 +338,8 @@ pub fn description_from_str(text: &str, file: &str) -> Result<RobotBuilder, Mode
         b.world_x_root = homogeneous(file, "base", m)?;
     }
     b.link(LinkSpec::new(BASE_LINK, Inertia::zero()));
-    let mut parent = BASE_LINK.to_string();
+    let mut previous = BASE_LINK.to_string();
+    let mut names: Vec<String> = Vec::with_capacity(table.link.len());
     // Constant transform from the previous body frame to the previous DH frame (standard DH).
     let mut post_prev = Transform::identity();
     let mut origins = Vec::with_capacity(table.link.len());
@@ -248,6 +357,27 @@ pub fn description_from_str(text: &str, file: &str) -> Result<RobotBuilder, Mode
         let kind = match row.joint {
             RowJoint::Revolute => JointKind::Revolute,
             RowJoint::Prismatic => JointKind::Prismatic,
+        };
+        if table.convention == Convention::Standard && (row.gamma != 0.0 || row.b != 0.0) {
+            return Err(ModelError::invalid(
+                file,
+                format!("{element} (\"{name}\")"),
+                "gamma and b are parameters of the modified convention (Khalil–Kleinfinger)",
+                "use convention = \"modified\", or drop gamma and b",
+            ));
+        }
+        // The antecedent: the previous row unless `parent` names an earlier link (a tree).
+        let parent = match &row.parent {
+            None => previous.clone(),
+            Some(p) if p == BASE_LINK || names.contains(p) => p.clone(),
+            Some(p) => {
+                return Err(ModelError::invalid(
+                    file,
+                    format!("{element} (\"{name}\")"),
+                    format!("parent \"{p}\" is not the base or a link of an earlier row"),
+                    format!("name \"{BASE_LINK}\" or a link declared before this row"),
+                ));
+            }
         };
         let (pre, post) = row.transforms(table.convention, kind);
         let com = Vec3::from(row.com);
@@ -283,11 +413,13 @@ pub fn description_from_str(text: &str, file: &str) -> Result<RobotBuilder, Mode
             b.link(link);
         }
         post_prev = Transform::identity();
-        parent = name;
+        names.push(name.clone());
+        previous = name;
     }
     elastic_rows(&mut b, &table, &origins, file)?;
+    cuts(&mut b, &table, &names, file)?;
     if let Some(m) = &table.tool {
-        let mut t = JointSpec::new("tool__fixed", JointSpecKind::Fixed, parent, "tool");
+        let mut t = JointSpec::new("tool__fixed", JointSpecKind::Fixed, previous, "tool");
         t.origin = homogeneous(file, "tool", m)?;
         b.link(LinkSpec::new("tool", Inertia::zero()));
         b.joint(t);

@@ -213,3 +213,20 @@ fn loop_membership_follows_the_tree_paths() {
         assert_eq!(!r.loops_of_body(body(link)).is_empty(), in_loop, "{link}");
     }
 }
+
+#[test]
+fn a_modified_dh_table_with_a_cut_joint_is_the_par_files_robot() {
+    let (par, dh) = (robot("sr400.par"), robot("sr400.toml"));
+    assert_eq!((dh.dof(), dh.active(), dh.passive()), (par.dof(), par.active(), par.passive()));
+    let (mut a, mut b) = (closed_loop::runtime(&par), closed_loop::runtime(&dh));
+    for (q, qd, qdd) in states(6, 5, 4) {
+        let (mut ma, mut mb) = (DMatrix::zeros(6, 6), DMatrix::zeros(6, 6));
+        a.mass_matrix(&q, &mut ma).unwrap();
+        b.mass_matrix(&q, &mut mb).unwrap();
+        assert!((&ma - &mb).amax() <= 1e-12 * ma.amax(), "M_a\n{ma}\nvs {mb}");
+        let (mut ta, mut tb) = (DVector::zeros(6), DVector::zeros(6));
+        a.inverse_dynamics(&q, &qd, &qdd, &mut ta).unwrap();
+        b.inverse_dynamics(&q, &qd, &qdd, &mut tb).unwrap();
+        assert!((&ta - &tb).amax() <= 1e-11 * (1.0 + ta.amax()), "τ_a {ta} vs {tb}");
+    }
+}
