@@ -53,6 +53,9 @@ pub fn coordinates(robot: &ClosedLoopRobot) -> Robot {
     }
 }
 
+/// An event's isolation: link, name, loops, candidates.
+type Isolated = (usize, String, Option<Vec<String>>, Option<Vec<String>>);
+
 /// Re-isolates every collision and contact of `events` on the tree's bodies at its residual peak.
 pub(super) fn isolate<D: Dynamics + ?Sized>(
     robot: &ClosedLoopRobot,
@@ -63,7 +66,7 @@ pub(super) fn isolate<D: Dynamics + ?Sized>(
 ) {
     let tree = robot.tree();
     // The isolation of the last collision or contact, which the next end event closes.
-    let mut open: Option<(usize, String, Option<Vec<String>>, Option<Vec<String>>)> = None;
+    let mut open: Option<Isolated> = None;
     for e in events.iter_mut() {
         match e.kind {
             EventKind::Collision | EventKind::Contact => {

@@ -11,13 +11,12 @@ use super::robot;
 
 const ONSET: Real = 0.3;
 
+/// A run: residual trace, detection time, isolation (body, candidates, loops), the pushed body.
+type Run = (Vec<Vec<Real>>, Option<Real>, Option<(usize, Vec<usize>, Vec<usize>)>, usize);
+
 /// SR400 held by PD + gravity compensation at `q0`, a 20 N push on `link` from 0.3 s; returns the
 /// residual trace, the detection time (first sample with `|r|∞ > 0.5 N·m`) and the isolation at it.
-fn run(
-    link: &str,
-    point: Vec3,
-    force: Vec3,
-) -> (Vec<Vec<Real>>, Option<Real>, Option<(usize, Vec<usize>, Vec<usize>)>, usize) {
+fn run(link: &str, point: Vec3, force: Vec3) -> Run {
     let r = robot("sr400.par");
     let body = r.tree().frames()[r.tree().frame_index(link).unwrap()].body.unwrap();
     let q0 = vec![0.2, -0.1, 0.3, 0.1, -0.2, 0.1];

@@ -1,177 +1,16 @@
-//! Closed-loop dynamics in the active-joint coordinates: the tree's dynamics reduced by the
-//! loop-closure constraints.
-//!
-//! Source: Khalil & Dombre, *Modeling, identification and control of robots* (2002), §10.5
-//! ("Dynamic model of closed-loop robots", as openSYMORO computes it): the dynamics of the
-//! equivalent tree, `Γ_a = Gᵀ Γ_tree` with `G = ∂q_tree/∂q_a`; Featherstone, RBDA (2008) §8.2
-//! (the same reduction by a loop-constraint matrix `G` with `q̇ = G ẏ`, `q̈ = G ÿ + g`).
-//!
-//! With `x = [q_t; q_c]` (the tree's joints and the cut joints), the closure `e(x) = 0` and its
-//! Jacobian `W = [W_a W_x]` split into the active columns and the rest (passive tree joints and
-//! cut joints), the passive velocities are `ẋ_x = −(W_xᵀW_x)⁻¹W_xᵀ W_a q̇_a`, so `q̇_t = G q̇_a`;
-//! the accelerations `q̈_t = G q̈_a + γ(q̇_a)` with `γ` from the bias `d/dt(W) ẋ`. Then, with the
-//! tree's `M_t`, `S_t` (Christoffel form), `g_t`:
-//!
-//! * `M_a = Gᵀ M_t G` (`n_a × n_a`), `g_a = Gᵀ g_t`, `τ_a = Gᵀ τ_t(q_t, q̇_t, G q̈_a + γ)`;
-//! * `S_a = Gᵀ S_t G + Gᵀ M_t Ġ`, where `Ġ(q̇_a) v = B(q̇_a, v)` is the symmetric bilinear form of
-//!   the quadratic `γ`, `B(u, v) = ¼(γ(u + v) − γ(u − v))`. Since `G = ∂φ/∂q_a` for the solved
-//!   passive positions `q_t = φ(q_a)`, `B(u, v) = ∂²φ[u, v]` is symmetric, so `S_a` is the
-//!   Christoffel form of `M_a` and `Ṁ_a = S_a + S_aᵀ` holds;
-//! * `p_a = Gᵀ M_t q̇_t`, `T` and `U` those of the tree at `(q_t, q̇_t)`.
-//!
-//! Passive positions are solved by Gauss–Newton on `e` (warm-started from the previous solution,
-//! then from the initial guess), to a closure residual below [`CLOSURE_TOLERANCE`].
+//! The passive solution and the terms of the reduction (`G`, `γ`, `Ġ`, `S_a`) of
+//! [`ClosedLoopDynamics`].
 
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
-use super::check::{check_len, check_matrix, check_vector};
-use super::{DimensionError, Dynamics};
+use super::{
+    CLOSURE_TOLERANCE, ClosedLoopDynamics, LoopError, LoopKinematics, MAX_ITERATIONS, NO_ASSEMBLY, TreeState,
+    wrap_angle,
+};
+use crate::dynamics::check::check_len;
+use crate::dynamics::{DimensionError, Dynamics};
 use crate::model::closed_loop::ClosedLoopRobot;
-use crate::spatial::{Real, Transform, Vec3};
-
-/// Closure residual accepted by the passive-joint solution (m and rad, every entry of `e`).
-pub const CLOSURE_TOLERANCE: Real = 1e-12;
-
-/// Largest number of Gauss–Newton iterations of one solution attempt.
-pub const MAX_ITERATIONS: usize = 60;
-
-/// Loop-closure kinematics of a closed-loop robot: implemented by the runtime
-/// ([`RuntimeLoops`](crate::algorithms::closed_loop::RuntimeLoops)) and by generated crates.
-///
-/// Sizes: `n_t = tree_dof()`, `B = cut_joints()`; `e` and `bias` have `6B` entries (rows
-/// `[linear; angular]` per loop, world axes), `W` is `6B × (n_t + B)`, columns the tree joints then
-/// the cut joints. See [`crate::algorithms::closed_loop`] for the definitions.
-pub trait LoopKinematics {
-    /// Number of tree joints `n_t`.
-    fn tree_dof(&self) -> usize;
-    /// Number of cut joints `B`.
-    fn cut_joints(&self) -> usize;
-    /// Closure error `e(q_t, q_c)` into `e` (`6B`).
-    fn closure_error(&mut self, q_t: &[Real], q_c: &[Real], e: &mut DVector<Real>) -> Result<(), DimensionError>;
-    /// Constraint Jacobian `W(q_t, q_c)` into `w` (`6B × (n_t + B)`).
-    fn constraint_jacobian(&mut self, q_t: &[Real], q_c: &[Real], w: &mut DMatrix<Real>) -> Result<(), DimensionError>;
-    /// Velocity-product term `d/dt(W) ẋ` into `bias` (`6B`), so that closure holds at second order
-    /// when `W ẍ + bias = 0`.
-    fn constraint_bias(
-        &mut self,
-        q_t: &[Real],
-        q_c: &[Real],
-        qd_t: &[Real],
-        qd_c: &[Real],
-        bias: &mut DVector<Real>,
-    ) -> Result<(), DimensionError>;
-}
-
-/// Why the passive joints could not be solved.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum LoopError {
-    /// An argument of the wrong size.
-    #[error(transparent)]
-    Dimension(#[from] DimensionError),
-    /// A non-finite active-joint position.
-    #[error("active-joint position {index} is not finite")]
-    NonFinite {
-        /// Index of the active joint.
-        index: usize,
-    },
-    /// The loops cannot close at these active-joint positions (outside the mechanism's workspace,
-    /// or on another assembly branch than the initial guess reaches).
-    #[error(
-        "loop of cut joint \"{cut_joint}\" cannot close at these active-joint positions: closure residual {residual:.3e} \
-         after {iterations} iterations (the positions are outside the mechanism's range, or the initial guess is on \
-         another assembly branch)"
-    )]
-    NoAssembly {
-        /// The cut joint of the loop with the largest residual.
-        cut_joint: String,
-        /// Largest closure residual (m or rad).
-        residual: Real,
-        /// Iterations made.
-        iterations: usize,
-    },
-    /// The passive joints are not determined by the active ones here (a singular configuration, or
-    /// too few active joints for the mechanism's mobility).
-    #[error(
-        "the passive joints are not determined by the active ones at this configuration (the closure constraints \
-         restrict fewer directions than there are passive joints: a singular configuration, or too few active joints)"
-    )]
-    Singular,
-}
-
-/// A closed-loop robot's dynamics in its active-joint coordinates (see the [module docs](self)),
-/// over the tree's dynamics `D` and the loop kinematics `K` (runtime or generated alike).
-///
-/// Implements [`Dynamics`] with `dof() = n_a`: `q`, `q̇`, `q̈` are the active joints' values; the
-/// passive joints are solved on every call. A position at which the loops cannot close is reported
-/// as a [`DimensionError`] whose `input` says so (use [`solve`](Self::solve) for the detailed
-/// [`LoopError`]). Body indices of [`Dynamics::body_pose`] and [`Dynamics::point_jacobian`] are the
-/// tree's bodies (`0..bodies()`); Jacobians are `6 × n_a`.
-#[derive(Clone, Debug)]
-pub struct ClosedLoopDynamics<D, K> {
-    tree: D,
-    loops: K,
-    active: Vec<usize>,
-    /// Columns of `W` solved for: passive tree joints, then the cut joints.
-    unknown: Vec<usize>,
-    /// Whether each unknown is an angle.
-    rotational: Vec<bool>,
-    names: Vec<String>,
-    guess: DVector<Real>,
-    last: Option<DVector<Real>>,
-    // Buffers.
-    q_t: Vec<Real>,
-    q_c: Vec<Real>,
-    qd_t: Vec<Real>,
-    qd_c: Vec<Real>,
-    e: DVector<Real>,
-    w: DMatrix<Real>,
-    wx: DMatrix<Real>,
-    normal: DMatrix<Real>,
-    rhs: DVector<Real>,
-    bias: DVector<Real>,
-    /// `∂x_x/∂q_a` (passive tree joints and cut joints), `(n_p + B) × n_a`.
-    gx: DMatrix<Real>,
-    /// `G`, `n_t × n_a`.
-    g: DMatrix<Real>,
-    gdot: DMatrix<Real>,
-    mt: DMatrix<Real>,
-    st: DMatrix<Real>,
-    vt: DVector<Real>,
-    vt2: DVector<Real>,
-    va: DVector<Real>,
-    va2: DVector<Real>,
-    jt: DMatrix<Real>,
-}
-
-/// `a` wrapped into (−π, π].
-fn wrap_angle(a: Real) -> Real {
-    let two_pi = 2.0 * std::f64::consts::PI;
-    let w = a - two_pi * (a / two_pi).round();
-    if w <= -std::f64::consts::PI { w + two_pi } else { w }
-}
-
-/// Every joint's motion of a closed-loop robot at one instant (see
-/// [`ClosedLoopDynamics::tree_state`]): the tree's joints (length `n_t`) and the cut joints
-/// (length `B`).
-#[derive(Clone, Debug, PartialEq)]
-pub struct TreeState {
-    /// Tree joint positions.
-    pub q: Vec<Real>,
-    /// Tree joint velocities.
-    pub qd: Vec<Real>,
-    /// Tree joint accelerations.
-    pub qdd: Vec<Real>,
-    /// Cut joint positions.
-    pub q_cut: Vec<Real>,
-    /// Cut joint velocities.
-    pub qd_cut: Vec<Real>,
-    /// Cut joint accelerations.
-    pub qdd_cut: Vec<Real>,
-}
-
-/// The message of a [`DimensionError`] for positions at which the loops cannot close.
-const NO_ASSEMBLY: &str =
-    "q: the loops cannot close at these active-joint positions (ClosedLoopDynamics::solve says why)";
+use crate::spatial::Real;
 
 impl<D: Dynamics, K: LoopKinematics> ClosedLoopDynamics<D, K> {
     /// The reduced dynamics of `robot` from its tree's dynamics and loop kinematics; the initial
@@ -331,7 +170,7 @@ impl<D: Dynamics, K: LoopKinematics> ClosedLoopDynamics<D, K> {
     }
 
     /// Writes `q_a` and the unknowns `x` into `q_t`, `q_c`.
-    fn set_unknowns(&mut self, q_a: &[Real], x: &DVector<Real>) {
+    pub(super) fn set_unknowns(&mut self, q_a: &[Real], x: &DVector<Real>) {
         let n = self.q_t.len();
         for (k, &i) in self.active.iter().enumerate() {
             self.q_t[i] = q_a[k];
@@ -349,7 +188,7 @@ impl<D: Dynamics, K: LoopKinematics> ClosedLoopDynamics<D, K> {
     /// (the rotation error is first-order in the relative angular velocity only near closure):
     /// iterates until the residual reaches round-off or stops decreasing, and accepts the result
     /// if it is within [`CLOSURE_TOLERANCE`].
-    fn newton(&mut self, q_a: &[Real], start: &DVector<Real>) -> Result<DVector<Real>, LoopError> {
+    pub(super) fn newton(&mut self, q_a: &[Real], start: &DVector<Real>) -> Result<DVector<Real>, LoopError> {
         let mut x = start.clone();
         let mut norm = self.error_norm(q_a, &x)?;
         let mut iterations = 0;
@@ -403,14 +242,14 @@ impl<D: Dynamics, K: LoopKinematics> ClosedLoopDynamics<D, K> {
     }
 
     /// `‖e‖₂` at unknowns `x` (and `e`, `q_t`, `q_c` set there).
-    fn error_norm(&mut self, q_a: &[Real], x: &DVector<Real>) -> Result<Real, DimensionError> {
+    pub(super) fn error_norm(&mut self, q_a: &[Real], x: &DVector<Real>) -> Result<Real, DimensionError> {
         self.set_unknowns(q_a, x);
         self.loops.closure_error(&self.q_t, &self.q_c, &mut self.e)?;
         Ok(self.e.norm())
     }
 
     /// `W` at the current `q_t`, `q_c`, and its unknown columns `W_x`.
-    fn jacobian_columns(&mut self) -> Result<(), DimensionError> {
+    pub(super) fn jacobian_columns(&mut self) -> Result<(), DimensionError> {
         self.loops.constraint_jacobian(&self.q_t, &self.q_c, &mut self.w)?;
         for (k, &col) in self.unknown.iter().enumerate() {
             self.wx.set_column(k, &self.w.column(col));
@@ -420,13 +259,13 @@ impl<D: Dynamics, K: LoopKinematics> ClosedLoopDynamics<D, K> {
 
     /// Solves `(W_xᵀW_x) y = rhs` in place in `rhs` (Cholesky of the normal matrix); refuses a
     /// numerically singular normal matrix.
-    fn solve_normal(&mut self) -> Result<(), LoopError> {
+    pub(super) fn solve_normal(&mut self) -> Result<(), LoopError> {
         self.solve_damped(0.0)
     }
 
     /// Solves `(W_xᵀW_x + λ·s·I) y = rhs` in place in `rhs`, `s` the largest diagonal entry of
     /// `W_xᵀW_x`; refuses a numerically singular matrix.
-    fn solve_damped(&mut self, lambda: Real) -> Result<(), LoopError> {
+    pub(super) fn solve_damped(&mut self, lambda: Real) -> Result<(), LoopError> {
         self.normal.gemm_tr(1.0, &self.wx, &self.wx, 0.0);
         let s = (0..self.normal.nrows()).map(|i| self.normal[(i, i)]).fold(0.0, Real::max);
         for i in 0..self.normal.nrows() {
@@ -448,7 +287,7 @@ impl<D: Dynamics, K: LoopKinematics> ClosedLoopDynamics<D, K> {
     }
 
     /// Solves the positions and forms `G` (and the passive and cut velocities for `qd_a`).
-    fn state(&mut self, q_a: &[Real], qd_a: Option<&[Real]>) -> Result<(), DimensionError> {
+    pub(super) fn state(&mut self, q_a: &[Real], qd_a: Option<&[Real]>) -> Result<(), DimensionError> {
         match self.solve(q_a) {
             Ok(_) => {}
             Err(LoopError::Dimension(e)) => return Err(e),
@@ -486,7 +325,7 @@ impl<D: Dynamics, K: LoopKinematics> ClosedLoopDynamics<D, K> {
     }
 
     /// `q̇_t`, `q̇_c` from `va` (= `q̇_a`).
-    fn velocities_of_va(&mut self) {
+    pub(super) fn velocities_of_va(&mut self) {
         let n = self.q_t.len();
         self.vt.gemv(1.0, &self.g, &self.va, 0.0);
         self.qd_t.copy_from_slice(self.vt.as_slice());
@@ -498,7 +337,7 @@ impl<D: Dynamics, K: LoopKinematics> ClosedLoopDynamics<D, K> {
     }
 
     /// `γ(va)` into `vt` (tree rows of `−(W_xᵀW_x)⁻¹W_xᵀ bias` at velocity `va`).
-    fn gamma_of_va(&mut self) -> Result<(), DimensionError> {
+    pub(super) fn gamma_of_va(&mut self) -> Result<(), DimensionError> {
         self.velocities_of_va();
         self.loops.constraint_bias(&self.q_t, &self.q_c, &self.qd_t, &self.qd_c, &mut self.bias)?;
         self.rhs.gemv_tr(-1.0, &self.wx, &self.bias, 0.0);
@@ -518,7 +357,7 @@ impl<D: Dynamics, K: LoopKinematics> ClosedLoopDynamics<D, K> {
 
     /// `Ġ(q̇_a)` into `gdot`, column `j` = `B(q̇_a, e_j) = ¼(γ(q̇_a + e_j) − γ(q̇_a − e_j))`; leaves
     /// `qd_t`, `qd_c` at `q̇_a`.
-    fn gdot(&mut self, qd_a: &[Real]) -> Result<(), DimensionError> {
+    pub(super) fn gdot(&mut self, qd_a: &[Real]) -> Result<(), DimensionError> {
         for j in 0..self.active.len() {
             self.va.copy_from_slice(qd_a);
             self.va[j] += 1.0;
@@ -535,7 +374,12 @@ impl<D: Dynamics, K: LoopKinematics> ClosedLoopDynamics<D, K> {
     }
 
     /// `S_a` into `s`.
-    fn reduced_coriolis(&mut self, q: &[Real], qd: &[Real], s: &mut DMatrix<Real>) -> Result<(), DimensionError> {
+    pub(super) fn reduced_coriolis(
+        &mut self,
+        q: &[Real],
+        qd: &[Real],
+        s: &mut DMatrix<Real>,
+    ) -> Result<(), DimensionError> {
         self.state(q, Some(qd))?;
         self.gdot(qd)?;
         let (q_t, qd_t) = (self.q_t.clone(), self.qd_t.clone());
@@ -545,170 +389,5 @@ impl<D: Dynamics, K: LoopKinematics> ClosedLoopDynamics<D, K> {
         let inner = &self.st * &self.g + &self.mt * &self.gdot;
         s.gemm_tr(1.0, &self.g, &inner, 0.0);
         Ok(())
-    }
-}
-
-impl<D: Dynamics, K: LoopKinematics> Dynamics for ClosedLoopDynamics<D, K> {
-    fn dof(&self) -> usize {
-        self.active.len()
-    }
-
-    /// The tree's bodies.
-    fn bodies(&self) -> usize {
-        self.q_t.len()
-    }
-
-    fn mass_matrix(&mut self, q: &[Real], m: &mut DMatrix<Real>) -> Result<(), DimensionError> {
-        let n = self.active.len();
-        check_matrix("m", m, n, n)?;
-        self.state(q, None)?;
-        let q_t = self.q_t.clone();
-        self.tree.mass_matrix(&q_t, &mut self.mt)?;
-        let mg = &self.mt * &self.g;
-        m.gemm_tr(1.0, &self.g, &mg, 0.0);
-        Ok(())
-    }
-
-    fn coriolis_matrix(&mut self, q: &[Real], qd: &[Real], s: &mut DMatrix<Real>) -> Result<(), DimensionError> {
-        let n = self.active.len();
-        check_matrix("s", s, n, n)?;
-        self.reduced_coriolis(q, qd, s)
-    }
-
-    fn coriolis_vector(&mut self, q: &[Real], qd: &[Real], c: &mut DVector<Real>) -> Result<(), DimensionError> {
-        let n = self.active.len();
-        check_vector("c", c, n)?;
-        let mut s = DMatrix::zeros(n, n);
-        self.reduced_coriolis(q, qd, &mut s)?;
-        c.gemv(1.0, &s, &DVector::from_column_slice(qd), 0.0);
-        Ok(())
-    }
-
-    fn coriolis_transpose_qd(
-        &mut self,
-        q: &[Real],
-        qd: &[Real],
-        out: &mut DVector<Real>,
-    ) -> Result<(), DimensionError> {
-        let n = self.active.len();
-        check_vector("out", out, n)?;
-        let mut s = DMatrix::zeros(n, n);
-        self.reduced_coriolis(q, qd, &mut s)?;
-        out.gemv_tr(1.0, &s, &DVector::from_column_slice(qd), 0.0);
-        Ok(())
-    }
-
-    fn gravity(&mut self, q: &[Real], g: &mut DVector<Real>) -> Result<(), DimensionError> {
-        check_vector("g", g, self.active.len())?;
-        self.state(q, None)?;
-        let q_t = self.q_t.clone();
-        self.tree.gravity(&q_t, &mut self.vt)?;
-        g.gemv_tr(1.0, &self.g, &self.vt, 0.0);
-        Ok(())
-    }
-
-    fn beta(&mut self, q: &[Real], qd: &[Real], out: &mut DVector<Real>) -> Result<(), DimensionError> {
-        let n = self.active.len();
-        check_vector("out", out, n)?;
-        let mut st_qd = DVector::zeros(n);
-        self.coriolis_transpose_qd(q, qd, &mut st_qd)?;
-        self.gravity(q, out)?;
-        *out -= st_qd;
-        Ok(())
-    }
-
-    fn inverse_dynamics(
-        &mut self,
-        q: &[Real],
-        qd: &[Real],
-        qdd: &[Real],
-        tau: &mut DVector<Real>,
-    ) -> Result<(), DimensionError> {
-        let n = self.active.len();
-        check_len("qdd", qdd.len(), n)?;
-        check_vector("tau", tau, n)?;
-        self.state(q, Some(qd))?;
-        // q̈_t = G q̈_a + γ(q̇_a).
-        self.va.copy_from_slice(qd);
-        self.gamma_of_va()?;
-        self.va2.copy_from_slice(qdd);
-        self.vt.gemv(1.0, &self.g, &self.va2, 1.0);
-        let (q_t, qd_t, qdd_t) = (self.q_t.clone(), self.qd_t.clone(), self.vt.clone());
-        self.tree.inverse_dynamics(&q_t, &qd_t, qdd_t.as_slice(), &mut self.vt2)?;
-        tau.gemv_tr(1.0, &self.g, &self.vt2, 0.0);
-        Ok(())
-    }
-
-    fn kinetic_energy(&mut self, q: &[Real], qd: &[Real]) -> Result<Real, DimensionError> {
-        self.state(q, Some(qd))?;
-        let (q_t, qd_t) = (self.q_t.clone(), self.qd_t.clone());
-        self.tree.kinetic_energy(&q_t, &qd_t)
-    }
-
-    fn potential_energy(&mut self, q: &[Real]) -> Result<Real, DimensionError> {
-        self.state(q, None)?;
-        let q_t = self.q_t.clone();
-        self.tree.potential_energy(&q_t)
-    }
-
-    fn residual_terms(
-        &mut self,
-        q: &[Real],
-        qd: &[Real],
-        p: &mut DVector<Real>,
-        beta: &mut DVector<Real>,
-    ) -> Result<Real, DimensionError> {
-        let n = self.active.len();
-        check_vector("p", p, n)?;
-        check_vector("beta", beta, n)?;
-        let mut s = DMatrix::zeros(n, n);
-        self.reduced_coriolis(q, qd, &mut s)?;
-        // p_a = Gᵀ M_t q̇_t; β_a = Gᵀ g_t − S_aᵀ q̇_a; T = ½ q̇_tᵀ M_t q̇_t.
-        let qd_t = DVector::from_column_slice(&self.qd_t);
-        let pt = &self.mt * &qd_t;
-        p.gemv_tr(1.0, &self.g, &pt, 0.0);
-        let q_t = self.q_t.clone();
-        self.tree.gravity(&q_t, &mut self.vt)?;
-        beta.gemv_tr(1.0, &self.g, &self.vt, 0.0);
-        beta.gemv_tr(-1.0, &s, &DVector::from_column_slice(qd), 1.0);
-        Ok(0.5 * qd_t.dot(&pt))
-    }
-
-    fn body_pose(&mut self, body: usize, q: &[Real]) -> Result<Transform, DimensionError> {
-        super::check_body(body, self.q_t.len())?;
-        self.state(q, None)?;
-        let q_t = self.q_t.clone();
-        self.tree.body_pose(body, &q_t)
-    }
-
-    fn point_jacobian(
-        &mut self,
-        body: usize,
-        point: &Vec3,
-        q: &[Real],
-        jac: &mut DMatrix<Real>,
-    ) -> Result<(), DimensionError> {
-        super::check_body(body, self.q_t.len())?;
-        check_matrix("jac", jac, 6, self.active.len())?;
-        self.state(q, None)?;
-        let q_t = self.q_t.clone();
-        self.tree.point_jacobian(body, point, &q_t, &mut self.jt)?;
-        jac.gemm(1.0, &self.jt, &self.g, 0.0);
-        Ok(())
-    }
-}
-
-/// A closed-loop robot's dynamics computed entirely by the numeric runtime.
-pub type RuntimeClosedLoop = ClosedLoopDynamics<super::RuntimeDynamics, crate::algorithms::closed_loop::RuntimeLoops>;
-
-/// The runtime's closed-loop dynamics of `robot` (tree by [`RuntimeDynamics`](super::RuntimeDynamics),
-/// loops by [`RuntimeLoops`](crate::algorithms::closed_loop::RuntimeLoops)).
-pub fn runtime(robot: &ClosedLoopRobot) -> RuntimeClosedLoop {
-    let tree = super::RuntimeDynamics::new(robot.tree().clone());
-    let loops = crate::algorithms::closed_loop::RuntimeLoops::new(robot.clone());
-    match ClosedLoopDynamics::new(robot, tree, loops) {
-        Ok(d) => d,
-        // Both parts are built from `robot`, so their sizes are the robot's.
-        Err(e) => unreachable!("sizes of one robot disagree: {e}"),
     }
 }
