@@ -235,3 +235,28 @@ fn generate_refuses_a_crate_estimated_beyond_the_size_limit_before_deriving() {
     ok(&resgen(&small_args));
     fails(&resgen(&[&small_args[..], &["--max-size".as_ref(), "0".as_ref()]].concat()), &["beyond the limit of 0 MB"]);
 }
+
+#[test]
+fn generate_writes_the_checked_in_closed_loop_crate_and_refuses_the_tree_options() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let out_dir = tmp.path().join("sr400");
+    let args = ["generate".as_ref(), "robots/sr400.par".as_ref(), "--out".as_ref(), out_dir.as_os_str()];
+    let stderr = ok(&resgen(&args));
+    let summary = "generated SR400 (closed loop: 8 tree joints, 1 cut joint, 6 active DoF; package resgen-sr400)";
+    assert!(stderr.contains(summary), "{stderr}");
+    for function in ["closure_error", "constraint_jacobian", "constraint_bias"] {
+        assert!(stderr.lines().any(|l| l.trim_start().starts_with(function)), "op table lacks {function}: {stderr}");
+    }
+    let read = |p: &Path| std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    let checked_in = workspace_root().join("generated").join("sr400").join("src").join("lib.rs");
+    assert!(read(&out_dir.join("src").join("lib.rs")) == read(&checked_in), "lib.rs differs from generated/sr400");
+    for (option, value) in
+        [("--regressor", None), ("--elastic", Some("robots/panda.elastic.toml")), ("--params", Some("MODEL.json"))]
+    {
+        let dir = tmp.path().join("refused");
+        let mut args = vec!["generate", "robots/sr400.par", "--out", dir.to_str().expect("utf-8 path"), option];
+        args.extend(value);
+        fails(&resgen(&args), &[&format!("resgen generate {option}"), "robots/sr400.par is a closed-loop robot"]);
+        assert!(!dir.exists(), "{option}: nothing is written");
+    }
+}

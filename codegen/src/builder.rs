@@ -3,10 +3,11 @@
 
 use std::path::{Path, PathBuf};
 
-use resgen_runtime::parse::{LoadOptions, load};
+use resgen_runtime::parse::{LoadOptions, is_closed_loop, load, load_closed_loop};
 
 use crate::emit::ident::module_name;
-use crate::emit::krate::{Mode, lib_rs, lib_rs_full};
+use crate::emit::krate::{Mode, lib_rs, lib_rs_closed_loop, lib_rs_full};
+use crate::model::closed_loop::derive_loops;
 use crate::model::regressor::derive_regressor;
 use crate::model::{Selection, derive};
 use crate::{CodegenError, write_if_changed};
@@ -84,7 +85,9 @@ impl Builder {
         Self::default()
     }
 
-    /// Adds a robot file (URDF, DH/MDH TOML or `.par`).
+    /// Adds a robot file (URDF, DH/MDH TOML or `.par`; a closed-loop `.par`, `Type = 2`, gets the
+    /// module of its spanning tree with the loop-closure functions, as
+    /// [`generate_closed_loop`](crate::generate_closed_loop)).
     pub fn robot(&mut self, path: impl AsRef<Path>) -> &mut Self {
         self.inputs.push(Input { path: path.as_ref().to_path_buf(), options: LoadOptions::default() });
         self
@@ -147,8 +150,9 @@ impl Builder {
     /// # Errors
     /// [`CodegenError::Model`] for a robot file that cannot be read or modelled (the message names
     /// the file and element), [`CodegenError::Io`] for an unwritable output directory,
-    /// [`CodegenError::MissingOutDir`] outside `build.rs` without [`out_dir`](Self::out_dir), and
-    /// [`CodegenError::MissingRobot`] for a lock or parameter given before any robot. Meant to be
+    /// [`CodegenError::MissingOutDir`] outside `build.rs` without [`out_dir`](Self::out_dir),
+    /// [`CodegenError::MissingRobot`] for a lock or parameter given before any robot, and
+    /// [`CodegenError::ClosedLoopRegressor`] for the regressors of a closed-loop robot. Meant to be
     /// propagated with `?` from `build.rs`, which then fails with that message.
     pub fn generate(&self) -> Result<Vec<Generated>, CodegenError> {
         if let Some((option, name)) = &self.orphan {
@@ -161,17 +165,29 @@ impl Builder {
         self.inputs.iter().map(|input| self.generate_one(input, &out_dir)).collect()
     }
 
-    /// Loads, derives, emits and writes (if changed) the module of one robot.
+    /// Loads, derives, emits and writes (if changed) the module of one robot (of a closed-loop
+    /// robot: its tree's with the loop-closure functions, as [`crate::generate_closed_loop`]).
     fn generate_one(&self, input: &Input, out_dir: &Path) -> Result<Generated, CodegenError> {
         if !self.no_rerun {
             println!("cargo:rerun-if-changed={}", input.path.display());
         }
-        let robot = load(&input.path, &input.options)?;
-        let d = derive(&robot, Selection::default());
         let stem = input.path.file_stem().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
         let label = input.path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
         let module = module_name(&stem);
         let mode = Mode::Module { module: module.clone(), runtime: !self.no_runtime };
+        let path = out_dir.join(format!("{module}.rs"));
+        if is_closed_loop(&input.path, &input.options)? {
+            if self.regressor {
+                return Err(CodegenError::ClosedLoopRegressor { path: input.path.clone() });
+            }
+            let robot = load_closed_loop(&input.path, &input.options)?;
+            let d = derive(robot.tree(), Selection::default());
+            let src = lib_rs_closed_loop(&robot, &d, &derive_loops(&robot), &label, mode)?;
+            let changed = write_if_changed(&path, src.lib_rs.as_bytes())?;
+            return Ok(Generated { robot: robot.name().to_string(), module, path, changed });
+        }
+        let robot = load(&input.path, &input.options)?;
+        let d = derive(&robot, Selection::default());
         let src = if self.regressor {
             let options = crate::base_regressor_options(&robot)?;
             let rd = derive_regressor(&robot);
@@ -186,7 +202,6 @@ impl Builder {
         } else {
             lib_rs(&robot, &d, &label, mode)?
         };
-        let path = out_dir.join(format!("{module}.rs"));
         let changed = write_if_changed(&path, src.lib_rs.as_bytes())?;
         Ok(Generated { robot: robot.name().to_string(), module, path, changed })
     }

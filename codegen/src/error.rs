@@ -74,6 +74,20 @@ pub enum CodegenError {
         /// What is wrong with the list.
         message: String,
     },
+    /// [`Builder::regressor`](crate::Builder::regressor) was asked for a closed-loop robot (a
+    /// `.par` file with `Type = 2`), whose module has the tree's rigid dynamics and the
+    /// loop-closure functions only.
+    ///
+    /// Reported by [`Builder::generate`](crate::Builder::generate). Generate that robot's module
+    /// with a builder without `.regressor(true)`.
+    #[error(
+        "{}: a closed-loop robot gets no identification regressors: generate it with a Builder without .regressor(true)",
+        path.display()
+    )]
+    ClosedLoopRegressor {
+        /// The robot file.
+        path: PathBuf,
+    },
     /// The base parameters of the robot could not be computed (for a crate with the base
     /// regressors).
     #[error(transparent)]

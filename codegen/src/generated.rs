@@ -8,10 +8,12 @@ use resgen_runtime::Robot;
 use crate::CodegenError;
 use crate::emit::cargo_toml::cargo_toml;
 use crate::emit::ident::crate_name;
-use crate::emit::krate::{Mode, OpTable, lib_rs, lib_rs_full, lib_rs_with};
+use crate::emit::krate::{Mode, OpTable, lib_rs, lib_rs_closed_loop, lib_rs_full, lib_rs_with};
+use crate::model::closed_loop::derive_loops;
 use crate::model::elastic::derive_elastic;
 use crate::model::regressor::{derive_regressor, parameter_count};
 use crate::model::{Selection, derive};
+use resgen_runtime::model::closed_loop::ClosedLoopRobot;
 use resgen_runtime::model::elastic::{ElasticModel, ElasticRobot};
 
 /// A generated robot crate, in memory.
@@ -112,6 +114,43 @@ pub fn generate_elastic(
     let ed = derive_elastic(robot, model);
     let src = lib_rs_with(links, &d, Some((robot, &ed)), &options.source_label, Mode::Crate)?;
     Ok(assemble(links, src, options))
+}
+
+/// As [`generate`] for a closed-loop robot: the crate of its spanning tree (every tree joint a
+/// coordinate), then the loop constants (`CUT_JOINTS`, `ACTIVE_JOINTS`, …), the closed-form
+/// loop-closure functions `closure_error`, `constraint_jacobian`, `constraint_bias`
+/// ([`crate::model::closed_loop`]) and, behind the `runtime` feature, `Loops` (their
+/// `resgen_runtime::dynamics::closed_loop::LoopKinematics`) and `closed_loop_dynamics` (the
+/// dynamics in the active joints over `Model` and `Loops`).
+///
+/// ```
+/// use resgen_codegen::{CrateOptions, generate_closed_loop};
+/// use resgen_runtime::parse::{LoadOptions, load_closed_loop};
+///
+/// let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../robots/sr400.par");
+/// let robot = load_closed_loop(file, &LoadOptions::default())?;
+/// let options = CrateOptions {
+///     source_label: "robots/sr400.par".into(),
+///     runtime_path: "../../runtime".into(),
+///     package: None,
+///     standalone: false,
+/// };
+/// let krate = generate_closed_loop(&robot, &options)?;
+/// assert!(krate.lib_rs.contains("pub const CUT_JOINTS: usize = 1;"));
+/// assert!(krate.lib_rs.contains("pub const ACTIVE_JOINTS: [usize; ACTIVE_DOF] = [0, 1, 3, 4, 5, 6];"));
+/// let functions: Vec<&str> = krate.ops.iter().map(|(name, _)| name.as_str()).collect();
+/// assert!(functions.ends_with(&["closure_error", "constraint_jacobian", "constraint_bias"]));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
+/// # Errors
+/// [`CodegenError::Emit`] if the emitted code does not parse (a bug).
+pub fn generate_closed_loop(robot: &ClosedLoopRobot, options: &CrateOptions) -> Result<GeneratedCrate, CodegenError> {
+    let tree = robot.tree();
+    let d = derive(tree, Selection::default());
+    let loops = derive_loops(robot);
+    let src = lib_rs_closed_loop(robot, &d, &loops, &options.source_label, Mode::Crate)?;
+    Ok(assemble(tree, src, options))
 }
 
 /// Options of [`generate_regressor`]: what the identification part of the crate holds.

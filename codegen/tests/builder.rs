@@ -70,3 +70,35 @@ fn the_regressor_option_adds_the_base_regressors() {
     let text = std::fs::read_to_string(&written.expect("generated")[0].path).expect("module");
     assert!(!text.contains("pub fn regressor("), "the regressor is opt-in");
 }
+
+#[test]
+fn a_closed_loop_robot_gets_the_loop_functions_and_no_regressor() {
+    let sr400 = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../robots/sr400.par"));
+    let dir = tempfile::tempdir().expect("tempdir");
+    let written = Builder::new().robot(&sr400).out_dir(dir.path()).emit_rerun_if_changed(false).generate();
+    let written = written.expect("generated");
+    assert_eq!((written[0].module.as_str(), written[0].robot.as_str()), ("sr400", "SR400"));
+    let text = std::fs::read_to_string(&written[0].path).expect("module");
+    for item in [
+        "pub mod sr400 {",
+        "pub const CUT_JOINTS: usize = 1;",
+        "pub fn closure_error(",
+        "pub fn constraint_jacobian(",
+        "pub fn constraint_bias(",
+        "impl LoopKinematics for Loops",
+        "pub fn closed_loop_dynamics(",
+    ] {
+        assert!(text.contains(item), "{item}");
+    }
+    let other = tempfile::tempdir().expect("tempdir");
+    let err = Builder::new()
+        .robot(&sr400)
+        .regressor(true)
+        .out_dir(other.path())
+        .emit_rerun_if_changed(false)
+        .generate()
+        .expect_err("no regressor for loops");
+    assert!(matches!(&err, CodegenError::ClosedLoopRegressor { path } if *path == sr400), "{err:?}");
+    assert!(err.to_string().contains("closed-loop") && err.to_string().contains("regressor(true)"), "{err}");
+    assert!(!other.path().join("sr400.rs").exists(), "nothing is written");
+}

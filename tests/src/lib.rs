@@ -36,21 +36,32 @@ pub struct GeneratedRobot {
     /// Elastic-joint sidecar under `robots/` (complete model), for a crate with the elastic-joint
     /// functions.
     pub elastic: Option<&'static str>,
+    /// A closed-loop robot (openSYMORO `Type = 2`): the crate of its spanning tree with the
+    /// loop-closure functions.
+    pub closed_loop: bool,
 }
 
 /// The crates in `generated/`, and how each is generated.
-pub const GENERATED: [GeneratedRobot; 6] = [
-    GeneratedRobot { dir: "panda", file: "panda.urdf", locks: PANDA_LOCKS, elastic: None },
-    GeneratedRobot { dir: "ur5", file: "ur5.urdf", locks: &[], elastic: None },
-    GeneratedRobot { dir: "double_pendulum", file: "double_pendulum.urdf", locks: &[], elastic: None },
-    GeneratedRobot { dir: "puma560", file: "puma560.toml", locks: &[], elastic: None },
-    GeneratedRobot { dir: "yumi_left", file: "yumi_left.toml", locks: &[], elastic: None },
+pub const GENERATED: [GeneratedRobot; 7] = [
+    GeneratedRobot { dir: "panda", file: "panda.urdf", locks: PANDA_LOCKS, elastic: None, closed_loop: false },
+    GeneratedRobot { dir: "ur5", file: "ur5.urdf", locks: &[], elastic: None, closed_loop: false },
+    GeneratedRobot {
+        dir: "double_pendulum",
+        file: "double_pendulum.urdf",
+        locks: &[],
+        elastic: None,
+        closed_loop: false,
+    },
+    GeneratedRobot { dir: "puma560", file: "puma560.toml", locks: &[], elastic: None, closed_loop: false },
+    GeneratedRobot { dir: "yumi_left", file: "yumi_left.toml", locks: &[], elastic: None, closed_loop: false },
     GeneratedRobot {
         dir: "panda_elastic",
         file: "panda.urdf",
         locks: PANDA_LOCKS,
         elastic: Some("panda.elastic.toml"),
+        closed_loop: false,
     },
+    GeneratedRobot { dir: "sr400", file: "sr400.par", locks: &[], elastic: None, closed_loop: true },
 ];
 
 /// The Panda's finger joints, locked closed in the checked-in crates.
@@ -66,8 +77,6 @@ impl GeneratedRobot {
     pub fn generate(&self) -> resgen_codegen::GeneratedCrate {
         let locks = self.lock_list();
         let options = resgen_runtime::parse::LoadOptions { locks: locks.clone(), params: vec![] };
-        let robot = resgen_runtime::parse::load(robot_path(self.file), &options)
-            .unwrap_or_else(|e| panic!("{}: {e}", self.file));
         let mut source_label = resgen_codegen::source_label(&format!("robots/{}", self.file), &locks);
         if let Some(sidecar) = self.elastic {
             source_label.push_str(&format!(" --elastic robots/{sidecar}"));
@@ -78,6 +87,13 @@ impl GeneratedRobot {
             package: Some(format!("resgen-{}", self.dir.replace('_', "-"))),
             standalone: false,
         };
+        let fail = |e: &dyn std::fmt::Display| -> ! { panic!("{}: {e}", self.file) };
+        if self.closed_loop {
+            let closed =
+                resgen_runtime::parse::load_closed_loop(robot_path(self.file), &options).unwrap_or_else(|e| fail(&e));
+            return resgen_codegen::generate_closed_loop(&closed, &crate_options).unwrap_or_else(|e| fail(&e));
+        }
+        let robot = resgen_runtime::parse::load(robot_path(self.file), &options).unwrap_or_else(|e| fail(&e));
         match self.elastic {
             None => resgen_codegen::generate(&robot, &crate_options),
             Some(sidecar) => {
@@ -87,7 +103,7 @@ impl GeneratedRobot {
                 resgen_codegen::generate_elastic(&elastic, model, &crate_options)
             }
         }
-        .unwrap_or_else(|e| panic!("{}: {e}", self.file))
+        .unwrap_or_else(|e| fail(&e))
     }
 }
 

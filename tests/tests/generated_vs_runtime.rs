@@ -1,9 +1,10 @@
-//! Every generated function of every checked-in crate against the numeric runtime on 200 random
-//! states per robot (≤ 1e-10 relative), and `Ṁ − 2S` skew-symmetric to round-off.
+//! Every generated function of every checked-in crate (of the closed-loop SR400, those of its
+//! spanning tree) against the numeric runtime on 200 random states per robot (≤ 1e-10 relative),
+//! and `Ṁ − 2S` skew-symmetric to round-off.
 
 use nalgebra::{DMatrix, DVector};
 use resgen_runtime::algorithms::{Data, fk, jacobian};
-use resgen_runtime::parse::{LoadOptions, load};
+use resgen_runtime::parse::{LoadOptions, load, load_closed_loop};
 use resgen_runtime::rng::SplitMix64;
 use resgen_runtime::sample_models::random_state;
 use resgen_runtime::spatial::Vec3;
@@ -12,9 +13,14 @@ use resgen_tests::{GENERATED, robot_path};
 
 const STATES: usize = 200;
 
+/// The robot of a checked-in crate (of a closed-loop robot, its spanning tree).
 fn robot(dir: &str) -> Robot {
     let g = GENERATED.iter().find(|g| g.dir == dir).expect("known crate");
-    load(robot_path(g.file), &LoadOptions { locks: g.lock_list(), params: vec![] }).expect("robot")
+    let options = LoadOptions { locks: g.lock_list(), params: vec![] };
+    if g.closed_loop {
+        return load_closed_loop(robot_path(g.file), &options).expect("robot").tree().clone();
+    }
+    load(robot_path(g.file), &options).expect("robot")
 }
 
 fn close(what: &str, a: &[f64], b: &[f64]) -> f64 {
@@ -171,4 +177,9 @@ fn puma560() {
 #[test]
 fn yumi_left() {
     check("yumi_left", &mut resgen_yumi_left::Model, extra!(resgen_yumi_left));
+}
+
+#[test]
+fn sr400_tree() {
+    check("sr400", &mut resgen_sr400::Model, extra!(resgen_sr400));
 }

@@ -664,6 +664,18 @@ pub enum Error {
         #[source]
         source: Box<ScenarioError>,
     },
+    /// An option of `resgen generate` that models trees only, for a closed-loop robot.
+    #[error(
+        "resgen generate {option}: {} is a closed-loop robot (cut joints), whose crate has the tree's rigid \
+         dynamics and the loop-closure functions only; generate it without {option}",
+        robot.display()
+    )]
+    ClosedLoopOption {
+        /// The option (`--elastic`, `--elastic-model`, `--regressor`, `--params`).
+        option: &'static str,
+        /// The robot file.
+        robot: PathBuf,
+    },
     /// `--params` where the identified model does not apply.
     #[error("resgen {command} --params {}: {why}", model.display())]
     ParamsUnsupported {

@@ -21,9 +21,12 @@
 //!
 //! The symbolic vectors, rotations and spatial operations the steps are written in are in [`sym`].
 //! [`regressor`] derives, on a graph of its own, the identification regressors `Y`, `Y_p`, `Y_β`
-//! (the same Lagrangian, linear in the standard parameters); [`elastic`] the elastic-joint model.
+//! (the same Lagrangian, linear in the standard parameters); [`elastic`] the elastic-joint model;
+//! [`closed_loop`] the loop-closure kinematics of a closed-loop robot (closure error, constraint
+//! Jacobian and bias).
 
 mod christoffel;
+pub mod closed_loop;
 pub mod elastic;
 mod energy;
 mod kinematics;

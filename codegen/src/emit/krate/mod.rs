@@ -9,11 +9,14 @@
 //! * `runtime_impl.rs` — the `resgen_runtime::Dynamics` implementation;
 //! * `elastic.rs` — the elastic-joint constants and functions (opt-in);
 //! * `regressor.rs` — the identification constants and regressors (opt-in);
+//! * `closed_loop.rs` — the loop constants, the loop-closure functions and their
+//!   `LoopKinematics` implementation (closed-loop robots);
 //!
 //! and [`lib_rs`] wraps them as a crate root or as one `pub mod` ([`Mode`]), formatting the file
 //! item by item and each function's statements chunk by chunk (`writer.rs`). The crate's
 //! `Cargo.toml` is [`cargo_toml`](crate::emit::cargo_toml).
 
+mod closed_loop;
 mod constants;
 mod dynamics;
 mod elastic;
@@ -28,10 +31,12 @@ use resgen_runtime::Robot;
 
 use crate::CodegenError;
 use crate::model::Derivation;
+use crate::model::closed_loop::LoopDerivation;
 use crate::model::elastic::ElasticDerivation;
 use crate::model::regressor::RegressorDerivation;
 use crate::passes::count::OpCount;
 use emitter::{Ctx, ident};
+use resgen_runtime::model::closed_loop::ClosedLoopRobot;
 use resgen_runtime::model::elastic::ElasticRobot;
 use writer::FileWriter;
 
@@ -108,14 +113,54 @@ pub fn lib_rs_full(
     source: &str,
     mode: Mode,
 ) -> Result<CrateSource, CodegenError> {
+    lib_rs_parts(robot, d, elastic, regressor, None, source, mode)
+}
+
+/// The closed-loop part of a crate: the closed-loop robot (whose tree is the crate's robot) and
+/// its loop derivation.
+pub type ClosedLoop<'a> = (&'a ClosedLoopRobot, &'a LoopDerivation);
+
+/// The crate of a closed-loop robot: everything [`lib_rs`] emits for the spanning tree
+/// `closed.tree()` (derived as `d`, every tree joint a coordinate), then the loop constants, the
+/// loop-closure functions of `loops` (`closed_loop.rs`), `Loops` (their `LoopKinematics`) and
+/// `closed_loop_dynamics`.
+///
+/// # Errors
+/// As [`lib_rs`].
+pub fn lib_rs_closed_loop(
+    closed: &ClosedLoopRobot,
+    d: &Derivation,
+    loops: &LoopDerivation,
+    source: &str,
+    mode: Mode,
+) -> Result<CrateSource, CodegenError> {
+    lib_rs_parts(closed.tree(), d, None, None, Some((closed, loops)), source, mode)
+}
+
+/// The file with the optional parts.
+fn lib_rs_parts(
+    robot: &Robot,
+    d: &Derivation,
+    elastic: Option<Elastic>,
+    regressor: Option<Regressor>,
+    closed_loop: Option<ClosedLoop>,
+    source: &str,
+    mode: Mode,
+) -> Result<CrateSource, CodegenError> {
     let mut w = FileWriter::new(header(source), robot.name());
-    let doc = crate_doc(robot, source);
+    let mut doc = crate_doc(robot, source);
+    if let Some((closed, _)) = closed_loop {
+        doc.push_str(&closed_loop_doc(closed));
+    }
     let mut constants = constants::items(robot);
     if let Some((e, ed)) = elastic {
         constants.extend(elastic::constants(e, ed.model));
     }
     if let Some((_, base, values)) = regressor {
         constants.extend(regressor::constants(robot, base, values));
+    }
+    if let Some((closed, _)) = closed_loop {
+        constants.extend(closed_loop::constants(closed));
     }
     let prelude = quote! {
         use nalgebra::{ArrayStorage, ComplexField, Matrix4, SMatrix, SVector};
@@ -153,6 +198,10 @@ pub fn lib_rs_full(
     if let Some((rd, base, _)) = regressor {
         regressor::functions(&mut ctx, rd, base)?;
     }
+    if let Some((_, ld)) = closed_loop {
+        closed_loop::functions(&mut ctx, ld)?;
+        ctx.w.items(closed_loop::runtime_tokens(&mode))?;
+    }
     Ok(CrateSource { lib_rs: ctx.w.finish(), ops: ctx.ops })
 }
 
@@ -167,6 +216,20 @@ fn crate_doc(robot: &Robot, source: &str) -> String {
         robot.name().escape_default(),
         robot.dof(),
         source.escape_default()
+    )
+}
+
+/// The documentation's paragraph on the loops of a closed-loop robot.
+fn closed_loop_doc(closed: &ClosedLoopRobot) -> String {
+    format!(
+        "\n\n A closed-loop robot: [`Model`] and the dynamics and kinematics functions are those of its \
+         spanning tree (`DOF` joints, every one a coordinate), closed by {} cut joints ([`CUT_JOINT_NAMES`]); its {} active joints \
+         ([`ACTIVE_JOINTS`]) are its coordinates. [`closure_error`], [`constraint_jacobian`] and \
+         [`constraint_bias`] are the loop-closure kinematics in closed form; with the `runtime` feature, \
+         `Loops` implements `resgen_runtime::dynamics::closed_loop::LoopKinematics` and \
+         `closed_loop_dynamics` gives the dynamics in the active joints (`ClosedLoopDynamics<Model, Loops>`).",
+        closed.loops().len(),
+        closed.active().len()
     )
 }
 
