@@ -27,7 +27,10 @@ pub struct GeneratedCrate {
     pub lib_rs: String,
     /// Operation counts per function, in emission order: the dynamics functions (`mass_matrix`,
     /// …, `residual_terms`), then the per-frame and per-body kinematics functions, named with the
-    /// frame or body in brackets (`frame_pose[tool0]`).
+    /// frame or body in brackets (`frame_pose[tool0]`), then those of the optional parts (the
+    /// elastic functions, the regressors, or a closed-loop robot's `closure_error`,
+    /// `constraint_jacobian`, `constraint_bias`; `closure_error`'s count is that of its closed
+    /// forms, before the log map of the rotation).
     pub ops: OpTable,
 }
 

@@ -3760,7 +3760,7 @@ pub fn rotation_log(r: &[[f64; 3]; 3]) -> [f64; 3] {
 }
 /// Loop-closure error `e(q, q_cut)` (`LOOP_ROWS`): per loop `[p_B − p_A; log(R_B R_Aᵀ)]` in world
 /// axes, `A` the cut joint's frame moved by `q_cut`, `B` the closing frame; zero when every loop is
-/// closed. (The operation count is that of the closed forms before the log map.)
+/// closed.
 pub fn closure_error(
     q: &[f64; DOF],
     q_cut: &[f64; CUT_JOINTS],
