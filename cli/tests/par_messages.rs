@@ -61,7 +61,8 @@ fn a_closed_loop_robot_where_an_open_tree_is_needed_is_named_as_such() {
     ];
     let got = run("loop.par", &edits, &["excite", "loop.par", "--out", "x.csv"]);
     let want = "error: loop.par: robot: a closed-loop structure (1 cut joint(s): th3) where an open tree is needed; use \
-                a command that models closed loops (resgen info, eval, simulate, detect); see README \"Closed loops\"\n";
+                a command that models closed loops (resgen info, eval, simulate, detect, generate); see README \"Closed \
+                loops\"\n";
     assert_eq!(got, (Some(1), want.to_string()));
 }
 

@@ -16,8 +16,9 @@
 //!   `ẋ = [q̇_t; q̇_c]` (`σ_k = 1` for a prismatic cut joint, `z` its world axis), the derivative of
 //!   `e_l` at closure;
 //! * bias `d/dt(W) ẋ`, so that the closure holds at second order when `W ẍ + bias = 0`:
-//!   `[ā_b(p) − ā_a(p) − 2σ_k (ω_a × z) q̇_k; ᾱ_b − ᾱ_a − (1 − σ_k)(ω_a × z) q̇_k]`, where `ā`, `ᾱ`
-//!   are the classical point and angular accelerations at `q̈ = 0`.
+//!   `[ā_b(p_b) − ā_a(p_a) − 2σ_k (ω_a × z) q̇_k; ᾱ_b − ᾱ_a − (1 − σ_k)(ω_a × z) q̇_k]`, where `ā`,
+//!   `ᾱ` are the classical point and angular accelerations at `q̈ = 0` (of the material points at
+//!   `p_b` on body b and `p_a` on body a).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -153,10 +154,12 @@ impl LoopKinematics for RuntimeLoops {
             (x.rot * acc, x.rot * a.ang, x.rot * v.ang)
         };
         for (l, c) in self.robot.loops().iter().enumerate() {
-            let (a, _) = self.frames(c, q_c[l]);
-            let p = a.trans;
-            let (acc_b, alpha_b, _) = point(c.body_b, &p);
-            let (acc_a, alpha_a, omega_a) = point(c.body_a, &p);
+            // Each side's material point: the closing frame's origin on body b, the cut joint's
+            // frame origin on body a (they coincide when the loop is closed); the exact derivative
+            // of `W ẋ` at any configuration.
+            let (a, b) = self.frames(c, q_c[l]);
+            let (acc_b, alpha_b, _) = point(c.body_b, &b.trans);
+            let (acc_a, alpha_a, omega_a) = point(c.body_a, &a.trans);
             let z = a.rot * c.axis;
             let turn = omega_a.cross(&z) * qd_c[l];
             let (lin, ang) = if c.kind == JointKind::Prismatic {

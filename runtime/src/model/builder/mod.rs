@@ -237,7 +237,8 @@ impl RobotBuilder {
                     names.len(),
                     names.join(", ")
                 ),
-                "use a command that models closed loops (resgen info, eval, simulate, detect); see README \"Closed loops\"",
+                "use a command that models closed loops (resgen info, eval, simulate, detect, generate); see README \"Closed \
+                 loops\"",
             ));
         }
         self.build_tree()
