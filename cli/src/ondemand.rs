@@ -66,6 +66,7 @@ fn evaluate(model: &mut r::Model, s: &State) -> Result<Evaluation, String> {
     model.gravity(&s.q, &mut g).map_err(e)?;
     let mut tau = DVector::zeros(n);
     model.inverse_dynamics(&s.q, &s.qd, &s.qdd, &mut tau).map_err(e)?;
+    //WRENCH_TORQUE
     let kinetic_energy = model.kinetic_energy(&s.q, &s.qd).map_err(e)?;
     let potential_energy = model.potential_energy(&s.q).map_err(e)?;
     let mut fk = BTreeMap::new();
@@ -87,6 +88,7 @@ fn evaluate(model: &mut r::Model, s: &State) -> Result<Evaluation, String> {
         c: c.iter().copied().collect(),
         g: g.iter().copied().collect(),
         tau: tau.iter().copied().collect(),
+        external_wrench_torque,
         kinetic_energy,
         potential_energy,
         fk,
@@ -189,10 +191,23 @@ const ELASTIC_CALL: &str = r#"let motors: MotorSamples = serde_json::from_str(&t
     }
     elastic_model = Some(r::ELASTIC_MODEL.to_string());"#;
 
-/// The evaluation program's `src/main.rs`, for a rigid or an elastic robot.
-fn main_rs(elastic: bool) -> String {
+/// The statement of the evaluation program that adds the links' external wrenches to `tau` (the
+/// generated `external_wrench_torque`, emitted for a robot that has them).
+const WRENCH_TORQUE: &str = r#"let tau_e = r::external_wrench_torque(q);
+    for i in 0..n {
+        tau[i] += tau_e[i];
+    }
+    let external_wrench_torque = Some(tau_e.iter().copied().collect::<Vec<f64>>());"#;
+
+/// The statement of the evaluation program of a robot without external wrenches.
+const NO_WRENCH_TORQUE: &str = "let external_wrench_torque: Option<Vec<f64>> = None;";
+
+/// The evaluation program's `src/main.rs`, for a rigid or an elastic robot, with or without the
+/// links' external wrenches.
+fn main_rs(elastic: bool, wrenches: bool) -> String {
     let (items, call) = if elastic { (ELASTIC_ITEMS, ELASTIC_CALL) } else { ("", "") };
-    MAIN_RS.replace("//ELASTIC_ITEMS\n", items).replace("//ELASTIC_CALL", call)
+    let wrench = if wrenches { WRENCH_TORQUE } else { NO_WRENCH_TORQUE };
+    MAIN_RS.replace("//ELASTIC_ITEMS\n", items).replace("//ELASTIC_CALL", call).replace("//WRENCH_TORQUE", wrench)
 }
 
 /// 64-bit FNV-1a (Fowler, Noll, Vo), for cache keys: stable across Rust versions and platforms,
@@ -334,7 +349,7 @@ pub fn build(
         robot_pkg = written.krate.package,
     );
     write_if_changed(&eval_dir.join("Cargo.toml"), cargo_toml.as_bytes())?;
-    write_if_changed(&eval_dir.join("src").join("main.rs"), main_rs(elastic.is_some()).as_bytes())?;
+    write_if_changed(&eval_dir.join("src").join("main.rs"), main_rs(elastic.is_some(), robot.has_external_wrenches()).as_bytes())?;
     let lock = eval_dir.join("Cargo.lock");
     if !lock.exists() {
         // Start from the workspace's resolution: same versions, all already downloaded.

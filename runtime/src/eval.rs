@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::Robot;
 use crate::algorithms::elastic::{self as ealg, ElasticData};
-use crate::algorithms::{Data, coriolis, crba, energy, fk, jacobian, rnea};
+use crate::algorithms::{Data, coriolis, crba, energy, external_wrench, fk, jacobian, rnea};
 use crate::dynamics::DimensionError;
 use crate::model::elastic::{ElasticModel, ElasticRobot};
 use crate::spatial::Real;
@@ -61,8 +61,13 @@ pub struct Evaluation {
     pub c: Vec<Real>,
     /// Gravity torque.
     pub g: Vec<Real>,
-    /// Inverse dynamics `M q̈ + C q̇ + g`.
+    /// Inverse dynamics `M q̈ + C q̇ + g`, plus `τ_e` when the links exert known external wrenches
+    /// (`external_wrench_torque`).
     pub tau: Vec<Real>,
+    /// The joint torque `τ_e = Σ Jᵀ w` of the links' known external wrenches (a `.par` file's
+    /// `FX … CZ`), included in `tau`; absent for a robot without them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub external_wrench_torque: Option<Vec<Real>>,
     /// Kinetic energy.
     pub kinetic_energy: Real,
     /// Potential energy.
@@ -136,7 +141,9 @@ fn rows(m: &nalgebra::DMatrix<Real>) -> Vec<Vec<Real>> {
     (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
 }
 
-/// Evaluates every quantity at one state with the numeric runtime.
+/// Evaluates every quantity at one state with the numeric runtime; `tau` includes the joint torque
+/// of the links' known external wrenches ([`external_wrench::external_wrench_torque`]), also given
+/// apart.
 ///
 /// # Errors
 /// When a vector of the state does not have length `n`.
@@ -145,7 +152,14 @@ pub fn evaluate(robot: &Robot, data: &mut Data, s: &State) -> Result<Evaluation,
     let cm = coriolis::coriolis_matrix(robot, data, &s.q, &s.qd)?.clone();
     let c: Vec<Real> = (&cm * nalgebra::DVector::from_column_slice(&s.qd)).iter().copied().collect();
     let g: Vec<Real> = rnea::gravity(robot, data, &s.q)?.iter().copied().collect();
-    let tau: Vec<Real> = rnea::rnea(robot, data, &s.q, &s.qd, &s.qdd)?.iter().copied().collect();
+    let mut tau: Vec<Real> = rnea::rnea(robot, data, &s.q, &s.qd, &s.qdd)?.iter().copied().collect();
+    let external_wrench_torque = if robot.has_external_wrenches() {
+        let tau_e: Vec<Real> = external_wrench::external_wrench_torque(robot, data, &s.q)?.iter().copied().collect();
+        tau.iter_mut().zip(&tau_e).for_each(|(t, e)| *t += e);
+        Some(tau_e)
+    } else {
+        None
+    };
     let kinetic_energy = energy::kinetic_energy(robot, data, &s.q, &s.qd)?;
     let potential_energy = energy::potential_energy(robot, data, &s.q)?;
     fk::forward_kinematics(robot, data, &s.q)?;
@@ -164,6 +178,7 @@ pub fn evaluate(robot: &Robot, data: &mut Data, s: &State) -> Result<Evaluation,
         c,
         g,
         tau,
+        external_wrench_torque,
         kinetic_energy,
         potential_energy,
         fk: fks,

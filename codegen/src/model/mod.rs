@@ -19,6 +19,9 @@
 //!    ∂M_ik/∂q_j − ∂M_jk/∂q_i)` (eq. 7.45), so `Ṁ = S + Sᵀ` holds exactly; evaluated as
 //!    `S = ½ (Ṁ + ∂p/∂q − (∂p/∂q)ᵀ)` with `p = M q̇`.
 //!
+//! A robot whose links exert known external wrenches also gets their joint torque
+//! `τ_e = Σ_b J_bᵀ w_b` from the Jacobians of step 1 (`wrench.rs`).
+//!
 //! The symbolic vectors, rotations and spatial operations the steps are written in are in [`sym`].
 //! [`regressor`] derives, on a graph of its own, the identification regressors `Y`, `Y_p`, `Y_β`
 //! (the same Lagrangian, linear in the standard parameters); [`elastic`] the elastic-joint model.
@@ -31,6 +34,7 @@ mod lagrange;
 mod mass;
 pub mod regressor;
 pub mod sym;
+mod wrench;
 
 use resgen_runtime::Robot;
 
@@ -97,6 +101,9 @@ pub struct Derivation {
     pub kinetic_energy: ExprId,
     /// Potential energy `U`.
     pub potential_energy: ExprId,
+    /// Joint torque `τ_e = Σ_b J_bᵀ w_b` of the links' known external wrenches, `None` when the
+    /// robot has none (`wrench.rs`).
+    pub external_wrench_torque: Option<Vec<ExprId>>,
 }
 
 /// Derives every quantity of `robot` (see the [module docs](self)), one step after the other on
@@ -119,6 +126,8 @@ pub fn derive(robot: &Robot, selection: Selection) -> Derivation {
     let frame_poses = kinematics::frame_poses(&mut g, robot, &poses);
     let (frame_jacobians, point_jacobians) =
         kinematics::jacobians(&mut g, robot, &poses.body_poses, &frame_poses, &point);
+
+    let external_wrench_torque = wrench::external_wrench_torque(&mut g, robot, &poses.body_poses);
 
     let inertias: Vec<sym::SInertia> = robot.bodies().iter().map(|b| sym::cinertia(&mut g, &b.inertia)).collect();
     let subspaces: Vec<SMotion> = robot.joints().iter().map(|j| mass::subspace(&mut g, &j.axis, j.kind)).collect();
@@ -161,5 +170,6 @@ pub fn derive(robot: &Robot, selection: Selection) -> Derivation {
         inverse_dynamics: id.inverse_dynamics,
         kinetic_energy,
         potential_energy,
+        external_wrench_torque,
     }
 }

@@ -12,6 +12,7 @@ pub mod coriolis;
 pub mod crba;
 pub mod elastic;
 pub mod energy;
+pub mod external_wrench;
 pub mod fk;
 pub mod jacobian;
 pub mod rnea;
@@ -48,6 +49,9 @@ pub struct Data {
     pub coriolis: DMatrix<Real>,
     /// Gravity torque, length `n`.
     pub gravity: DVector<Real>,
+    /// Joint torque of the links' external wrenches ([`external_wrench::external_wrench_torque`]),
+    /// length `n`.
+    pub wrench_torque: DVector<Real>,
     /// Geometric Jacobian, `6 × n`, rows `[v; ω]` in world axes.
     pub jacobian: DMatrix<Real>,
     /// World-frame joint motion axes `S_i` (Coriolis algorithm).
@@ -77,6 +81,7 @@ impl Data {
             mass_matrix: DMatrix::zeros(n, n),
             coriolis: DMatrix::zeros(n, n),
             gravity: DVector::zeros(n),
+            wrench_torque: DVector::zeros(n),
             jacobian: DMatrix::zeros(6, n),
             s_world: vec![Motion::zero(); n],
             sdot_world: vec![Motion::zero(); n],

@@ -243,6 +243,14 @@ impl ElasticRobot {
         } else {
             robot
         };
+        if robot.has_external_wrenches() {
+            warnings.push(Warning {
+                element: robot.source().to_string(),
+                message: "the links' external wrenches (FX … CZ) are not part of the elastic-joint model: its \
+                          quantities, simulation and residuals leave them out"
+                    .to_string(),
+            });
+        }
         let joints: Vec<ElasticJoint> = joints.into_iter().flatten().collect();
         let rotors =
             joints.iter().enumerate().map(|(i, p)| place_rotor(&robot, i, p, file)).collect::<Result<Vec<_>, _>>()?;
@@ -353,7 +361,12 @@ fn rotors_as_bodies(robot: &Robot, params: &[ElasticJoint], rotors: &[Rotor]) ->
             limits: None,
             drive: crate::model::Drive { gear_ratio: p.gear_ratio, ..crate::model::Drive::default() },
         });
-        r.bodies.push(Body { name: name.clone(), inertia: rotor.inertia, collisions: Vec::new() });
+        r.bodies.push(Body {
+            name: name.clone(),
+            inertia: rotor.inertia,
+            collisions: Vec::new(),
+            external_wrench: crate::spatial::Force::zero(),
+        });
         r.frames.push(Frame { name, body: Some(n + i), body_x_frame: Transform::identity() });
         if let Some(b) = rotor.parent {
             r.children[b].push(n + i);

@@ -16,7 +16,7 @@ pub mod elastic;
 pub use builder::{ChildOrder, JointSpec, JointSpecKind, LinkSpec, RobotBuilder};
 
 use crate::error::Warning;
-use crate::spatial::{Inertia, Real, Transform, Vec3, rot_axis};
+use crate::spatial::{Force, Inertia, Real, Transform, Vec3, rot_axis};
 
 /// Kind of a moving joint.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -179,6 +179,10 @@ pub struct Body {
     pub inertia: Inertia,
     /// Collision geometry of this body and of the links merged into it.
     pub collisions: Vec<Collision>,
+    /// The known constant wrench this body (its link and the links merged into it) exerts on its
+    /// environment, in the body frame with the moment about the body frame origin (the sum of the
+    /// links' [`LinkSpec::external_wrench`] moved to the body frame); zero for none.
+    pub external_wrench: Force,
 }
 
 /// A named frame rigidly attached to a body or to the root.
@@ -398,6 +402,11 @@ impl Robot {
             }
         }
         d
+    }
+
+    /// Whether some body exerts a known external wrench ([`Body::external_wrench`] non-zero).
+    pub fn has_external_wrenches(&self) -> bool {
+        self.bodies.iter().any(|b| b.external_wrench != Force::zero())
     }
 
     /// Total mass of the moving bodies (kg).

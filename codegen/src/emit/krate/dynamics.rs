@@ -1,5 +1,6 @@
 //! The dynamics functions of a generated crate: `M`, `S`, `S q̇`, `Sᵀ q̇`, `g`, `β`, the inverse
-//! dynamics, the energies, and the fused residual kernel `residual_terms`.
+//! dynamics, the energies, the joint torque of the links' external wrenches (when they have some),
+//! and the fused residual kernel `residual_terms`.
 
 use quote::quote;
 
@@ -108,6 +109,22 @@ pub(super) fn functions(ctx: &mut Ctx) -> Result<(), CodegenError> {
         &["q"],
         scalar,
     )?;
+    if let Some(tau_e) = &d.external_wrench_torque {
+        ctx.function(
+            "external_wrench_torque",
+            quote! {
+                /// Joint torque `τ_e = Σ_b J_bᵀ w_b` of the links' known external wrenches (a `.par` file's
+                /// `FX … CZ`: the wrench each link exerts on its environment, in its frame with the moment
+                /// about its origin, as openSYMORO's inverse dynamic model takes it). The motors supply
+                /// `inverse_dynamics(q, q̇, q̈) + τ_e`; the environment's torque on the joints is `−τ_e`, so a
+                /// residual observer is given `τ_m − τ_e` as the torque of the actuated joints.
+                pub fn external_wrench_torque(q: &[f64; DOF]) -> SVector<f64, DOF>
+            },
+            tau_e,
+            &["q"],
+            vector,
+        )?;
+    }
     residual_terms(ctx)
 }
 

@@ -11,7 +11,7 @@ mod validate;
 use crate::error::{ModelError, Warning};
 use crate::model::elastic::ElasticJoint;
 use crate::model::{Collision, Drive, Joint, JointKind, Limits, Robot};
-use crate::spatial::{Inertia, Real, Transform, Vec3};
+use crate::spatial::{Force, Inertia, Real, Transform, Vec3};
 use tree::{Bodies, Lumped};
 use validate::normalized_axis;
 
@@ -35,12 +35,23 @@ pub struct LinkSpec {
     pub collisions: Vec<Collision>,
     /// Whether the link is reported as a named frame (internal helper links of DH tables are not).
     pub addressable: bool,
+    /// A known, constant wrench that the link **exerts on its environment** (openSYMORO's `FX FY FZ`
+    /// and `CX CY CZ`), in the link frame with the moment about the link frame origin; zero for
+    /// none. Its joint torque is `τ_e = Jᵀ w` (see [`crate::algorithms::external_wrench`]): the
+    /// motors must supply it on top of the rigid-body torque.
+    pub external_wrench: Force,
 }
 
 impl LinkSpec {
-    /// A link with the given inertia and no geometry.
+    /// A link with the given inertia, no geometry and no external wrench.
     pub fn new(name: impl Into<String>, inertia: Inertia) -> Self {
-        LinkSpec { name: name.into(), inertia, collisions: Vec::new(), addressable: true }
+        LinkSpec {
+            name: name.into(),
+            inertia,
+            collisions: Vec::new(),
+            addressable: true,
+            external_wrench: Force::zero(),
+        }
     }
 }
 
@@ -228,7 +239,16 @@ impl RobotBuilder {
         let mut topology = self.connect(link_index)?;
         let order = self.joint_order(&mut topology)?;
         let mut bodies = self.attach_bodies(&topology, &order)?;
-        let Lumped { root_inertia, root_collisions, frames } = self.lump_links(&topology, &order, &mut bodies);
+        let Lumped { root_inertia, root_collisions, frames, root_wrench_links } =
+            self.lump_links(&topology, &order, &mut bodies);
+        if !root_wrench_links.is_empty() {
+            warnings.push(Warning {
+                element: format!("links {}", root_wrench_links.join(", ")),
+                message: "rigidly attached to the fixed base: their external wrench is carried by the base and \
+                          needs no joint torque"
+                    .into(),
+            });
+        }
         let Bodies { joints, bodies, .. } = bodies;
         let children = tree::children_and_massless_warnings(&joints, &bodies, &mut warnings);
         Ok(Robot {

@@ -8,7 +8,7 @@ use super::validate::{check_joint_numbers, check_link, check_transform, normaliz
 use super::{ChildOrder, JointSpecKind, RobotBuilder};
 use crate::error::{ModelError, Warning};
 use crate::model::{Body, Collision, Frame, Joint, JointKind, Limits};
-use crate::spatial::{Inertia, Real, Transform};
+use crate::spatial::{Force, Inertia, Real, Transform};
 
 /// The links and joints of a description connected by index: the output of the first passes.
 pub(super) struct Topology<'a> {
@@ -48,6 +48,8 @@ pub(super) struct Lumped {
     pub root_collisions: Vec<Collision>,
     /// Named frames, one per addressable link.
     pub frames: Vec<Frame>,
+    /// The links with a non-zero external wrench merged into the root (which carries it).
+    pub root_wrench_links: Vec<String>,
 }
 
 impl RobotBuilder {
@@ -266,6 +268,7 @@ impl RobotBuilder {
                         name: self.links[c].name.clone(),
                         inertia: Inertia::zero(),
                         collisions: Vec::new(),
+                        external_wrench: Force::zero(),
                     });
                     attach[c] = Some(Attachment { body: Some(index), body_x_link: Transform::identity() });
                 }
@@ -274,7 +277,8 @@ impl RobotBuilder {
         Ok(Bodies { joints, bodies, attach })
     }
 
-    /// Pass 6: adds every link's inertia and geometry to its body (or the root), collects the
+    /// Pass 6: adds every link's inertia, geometry and external wrench (moved to the body frame,
+    /// `body_X*_link w`, RBDA eq. 2.25) to its body (or the root), collects the
     /// named frames (root first, then the joints' child links in tree order), and names a body
     /// whose moving link is an internal helper (standard DH) after the first addressable link
     /// merged into it.
@@ -282,6 +286,7 @@ impl RobotBuilder {
         let mut root_inertia = Inertia::zero();
         let mut root_collisions = Vec::new();
         let mut frames = Vec::new();
+        let mut root_wrench_links = Vec::new();
         let mut link_order: Vec<usize> = vec![topology.root];
         link_order.extend(order.iter().map(|&k| topology.link_index[self.joints[k].child.as_str()]));
         for &l in &link_order {
@@ -293,14 +298,19 @@ impl RobotBuilder {
                 body_x_shape: body_x_link.compose(&c.body_x_shape),
                 shape: c.shape.clone(),
             });
+            let wrench = body_x_link.act_force(&link.external_wrench);
             match body {
                 Some(i) => {
                     b.bodies[i].inertia += inertia;
                     b.bodies[i].collisions.extend(collisions);
+                    b.bodies[i].external_wrench += wrench;
                 }
                 None => {
                     root_inertia += inertia;
                     root_collisions.extend(collisions);
+                    if link.external_wrench != Force::zero() {
+                        root_wrench_links.push(format!("\"{}\"", link.name));
+                    }
                 }
             }
             if link.addressable {
@@ -313,7 +323,7 @@ impl RobotBuilder {
                 body.name = f.name.clone();
             }
         }
-        Lumped { root_inertia, root_collisions, frames }
+        Lumped { root_inertia, root_collisions, frames, root_wrench_links }
     }
 }
 

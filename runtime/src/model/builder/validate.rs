@@ -82,7 +82,7 @@ pub(super) fn check_joint_numbers(b: &RobotBuilder, j: &JointSpec) -> Result<(),
     Ok(())
 }
 
-/// Checks a link's inertia: finite, non-negative mass, rotational inertia about the CoM positive
+/// Checks a link's inertia and external wrench: finite, non-negative mass, rotational inertia about the CoM positive
 /// semi-definite (error) and satisfying the triangle inequality (warning: the model is still usable).
 pub(super) fn check_link(b: &RobotBuilder, l: &LinkSpec, warnings: &mut Vec<Warning>) -> Result<(), ModelError> {
     let element = format!("link \"{}\" inertial", l.name);
@@ -91,6 +91,14 @@ pub(super) fn check_link(b: &RobotBuilder, l: &LinkSpec, warnings: &mut Vec<Warn
             element,
             "the mass, CoM or inertia has a non-finite number (NaN or infinity)",
             "give finite values",
+        ));
+    }
+    let w = &l.external_wrench;
+    if !w.ang.iter().chain(w.lin.iter()).all(|v| v.is_finite()) {
+        return Err(b.err(
+            format!("link \"{}\" external wrench", l.name),
+            "a force or moment component is not finite (NaN or infinity)",
+            "give finite values (N, N·m)",
         ));
     }
     let m = l.inertia.mass;

@@ -1,7 +1,8 @@
 //! Lowering a `.par` table to a [`RobotBuilder`]: the base placement and gravity, the
 //! Khalil–Kleinfinger frame transforms `T(ant(j) → j) = Rot(z,γ)·Trans(z,b)·Rot(x,α)·Trans(x,d)·
 //! Rot(z,θ)·Trans(z,r)` as joint origins, openSYMORO's inertial parameters as link inertias, the
-//! drive columns as [`Drive`]s, and the warnings on what was assumed or ignored.
+//! drive columns as [`Drive`]s, the external wrenches `FX … CZ` as the links' known wrenches
+//! ([`LinkSpec::external_wrench`]), and the warnings on what was assumed or ignored.
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -13,7 +14,7 @@ use crate::error::Warning;
 use crate::model::elastic::ElasticJoint;
 use crate::model::{ChildOrder, Drive, JointKind, JointSpec, JointSpecKind, LinkSpec, RobotBuilder};
 use crate::parse::common::homogeneous;
-use crate::spatial::{Inertia, Mat3, Real, Transform, Vec3, rot_x, rot_z};
+use crate::spatial::{Force, Inertia, Mat3, Real, Transform, Vec3, rot_x, rot_z};
 
 /// The description of robot `name` from its table; `params` are the `--param` values.
 ///
@@ -105,12 +106,28 @@ fn notes(r: &mut Reader, t: &Table, params: &BTreeMap<String, Real>) -> Vec<Warn
             ),
         });
     }
-    if !t.inertial.wrench_notes.is_empty() {
+    let loaded: Vec<String> = (0..t.sizes.n)
+        .filter(|&j| t.inertial.wrenches[j] != Force::zero())
+        .map(|j| (j + 1).to_string())
+        .collect();
+    if !loaded.is_empty() {
         warnings.push(Warning {
             element: "keys FX FY FZ CX CY CZ".into(),
             message: format!(
-                "external forces and moments ({}) are not part of the model and are ignored",
-                t.inertial.wrench_notes.join("; ")
+                "external wrenches on link(s) {} are applied: constant wrenches the links exert on their environment \
+                 (openSYMORO's convention: force and moment in the link's frame, moment about its origin); eval's tau \
+                 includes their joint torque Jᵀw, the simulator applies them and the observers take them as known",
+                loaded.join(", ")
+            ),
+        });
+    }
+    if !t.inertial.unknown_wrenches.is_empty() {
+        warnings.push(Warning {
+            element: "keys FX FY FZ CX CY CZ".into(),
+            message: format!(
+                "external forces and moments without a value ({}) are taken as 0; give them values with --param to \
+                 apply them as known wrenches",
+                t.inertial.unknown_wrenches.join("; ")
             ),
         });
     }
@@ -174,7 +191,9 @@ fn links(r: &Reader, t: &Table, b: &mut RobotBuilder) -> Result<(), ModelError> 
         let (xx, xy, xz, yy, yz, zz) =
             (col("XX", j), col("XY", j), col("XZ", j), col("YY", j), col("YZ", j), col("ZZ", j));
         let i_o = Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
-        b.link(LinkSpec::new(format!("link{}", j + 1), Inertia { mass: m, h, i_o }));
+        let mut link = LinkSpec::new(format!("link{}", j + 1), Inertia { mass: m, h, i_o });
+        link.external_wrench = t.inertial.wrenches[j];
+        b.link(link);
     }
     Ok(())
 }
@@ -220,14 +239,17 @@ fn joints(t: &Table, names: &[String], b: &mut RobotBuilder) {
         if flexible.is_some() {
             b.warnings.push(Warning {
                 element: format!("link {}", j + 1),
-                message: "eta = 1 for a fixed frame (sigma = 2): not a joint, so not flexible; ignored".into(),
+                message: format!(
+                    "eta = 1 for a fixed frame ({}): not a joint, so not flexible; ignored",
+                    t.frames.fixed_why(j)
+                ),
             });
         }
         if kind == JointSpecKind::Fixed {
             if ia != 0.0 || fv != 0.0 || fs != 0.0 {
                 b.warnings.push(Warning {
                     element: format!("link {}", j + 1),
-                    message: "IA, FV or FS given for a fixed frame (sigma = 2): ignored".into(),
+                    message: format!("IA, FV or FS given for a fixed frame ({}): ignored", t.frames.fixed_why(j)),
                 });
             }
         } else {

@@ -16,7 +16,7 @@ const FRAME_KEYS: [&str; 9] = ["ant", "sigma", "mu", "gamma", "b", "alpha", "d",
 pub(super) const INERTIA_KEYS: [&str; 10] = ["XX", "XY", "XZ", "YY", "YZ", "ZZ", "MX", "MY", "MZ", "M"];
 /// Keys of per-link drive lists (`NL` values).
 pub(super) const DRIVE_KEYS: [&str; 3] = ["IA", "FV", "FS"];
-/// Keys of per-link external wrenches (`NL` values), ignored.
+/// Keys of per-link external wrenches (`NL` values): force `FX FY FZ`, then moment `CX CY CZ`.
 pub(super) const WRENCH_KEYS: [&str; 6] = ["FX", "FY", "FZ", "CX", "CY", "CZ"];
 /// Keys of per-joint flexibility (`NJ` values): `eta` (1: the joint is flexible) and its
 /// stiffness `k`.

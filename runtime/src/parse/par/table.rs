@@ -14,7 +14,7 @@ use super::read::{BASE_KEYS, DRIVE_KEYS, INERTIA_KEYS, JOINT_KEYS, Reader, WRENC
 use super::syntax::Item;
 use crate::ModelError;
 use crate::error::Warning;
-use crate::spatial::Real;
+use crate::spatial::{Force, Real};
 
 /// Everything the lowering needs, read and checked.
 pub(super) struct Table {
@@ -115,8 +115,12 @@ fn sizes(r: &Reader) -> Result<Sizes, ModelError> {
 pub(super) struct Frames {
     /// Antecedent frame, `< j` (0 = the base).
     pub(super) ants: Vec<usize>,
-    /// 0 revolute, 1 prismatic, 2 fixed.
+    /// 0 revolute, 1 prismatic, 2 fixed: as the file gives it, except that a frame whose joint
+    /// slot holds a constant is fixed (2, see `constant_slot`).
     pub(super) sigma: Vec<i64>,
+    /// Whether frame `j` is fixed because its joint slot (θ of `sigma = 0`, `r` of `sigma = 1`)
+    /// holds a constant rather than a joint variable.
+    pub(super) constant_slot: Vec<bool>,
     /// 1 actuated, 0 passive.
     pub(super) mu: Vec<i64>,
     pub(super) gamma: Vec<Real>,
@@ -131,6 +135,13 @@ pub(super) struct Frames {
     pub(super) vars: Vec<JointVar>,
 }
 
+impl Frames {
+    /// Why frame `j` (index) is fixed, for messages: `sigma = 2`, or a constant in its joint slot.
+    pub(super) fn fixed_why(&self, j: usize) -> &'static str {
+        if self.constant_slot[j] { "its joint slot holds a constant" } else { "sigma = 2" }
+    }
+}
+
 /// Joint variable read from the joint slot (θ of a revolute, `r` of a prismatic joint).
 pub(super) struct JointVar {
     /// Value of the slot at `q = 0`.
@@ -141,14 +152,17 @@ pub(super) struct JointVar {
 
 fn frames(r: &mut Reader, n: usize) -> Result<Frames, ModelError> {
     let ants = antecedents(r, n)?;
-    let sigma = r.small_ints("sigma", n, &[0, 1, 2], 0, "joint type (0 revolute, 1 prismatic, 2 fixed)")?;
+    let mut sigma = r.small_ints("sigma", n, &[0, 1, 2], 0, "joint type (0 revolute, 1 prismatic, 2 fixed)")?;
     let mu = r.small_ints("mu", n, &[0, 1], 1, "actuation flag (1 actuated, 0 passive)")?;
     let gamma = r.numbers("gamma", n, "NF", 0.0)?;
     let b = r.numbers("b", n, "NF", 0.0)?;
     let alpha = r.numbers("alpha", n, "NF", 0.0)?;
     let d = r.numbers("d", n, "NF", 0.0)?;
-    let Slots { theta, r: rr, vars } = joint_slots(r, &sigma)?;
-    Ok(Frames { ants, sigma, mu, gamma, b, alpha, d, theta, r: rr, vars })
+    let Slots { theta, r: rr, vars, constant_slot } = joint_slots(r, &sigma)?;
+    for (s, _) in sigma.iter_mut().zip(&constant_slot).filter(|(_, c)| **c) {
+        *s = 2;
+    }
+    Ok(Frames { ants, sigma, constant_slot, mu, gamma, b, alpha, d, theta, r: rr, vars })
 }
 
 /// `ant`, checked so that frames are numbered after their antecedent; a chain when absent.
@@ -174,6 +188,14 @@ fn antecedents(r: &mut Reader, n: usize) -> Result<Vec<usize>, ModelError> {
 
 /// `theta` and `r`: per frame, the joint slot (θ of a revolute, `r` of a prismatic joint) gives
 /// the joint variable, the other one is a constant; both are constants for a fixed frame.
+///
+/// A joint slot that holds a constant (a number, or symbols given values by `--param`) fixes the
+/// frame at that value, as SYMORO+ and openSYMORO mean it: their geometric model substitutes the
+/// slot's content for the joint variable (`Robot.get_q` in `pysymoro/robot.py` returns `theta[j]`
+/// or `r[j]` as the joint variable), so a number there is a constant angle or length (and
+/// `Robot.get_angles` lists it among the constant angles). A warning says how to write a moving
+/// joint with an offset instead (`th2 + 0.3`). A slot left out (no `theta` or `r` key) is a
+/// moving joint, as openSYMORO's default table (`theta = th<j>`) has it.
 fn joint_slots(r: &mut Reader, sigma: &[i64]) -> Result<Slots, ModelError> {
     let n = sigma.len();
     let theta_e = r.list("theta", n, "NF")?.cloned();
@@ -188,19 +210,20 @@ fn joint_slots(r: &mut Reader, sigma: &[i64]) -> Result<Slots, ModelError> {
     let mut theta = vec![0.0; n];
     let mut rr = vec![0.0; n];
     let mut vars: Vec<JointVar> = Vec::with_capacity(n);
+    let mut constant_slot = vec![false; n];
     for j in 0..n {
         let th_item = theta_e.as_ref().map_or(&constant_item, |e| &e.items[j]);
         let r_item = r_e.as_ref().map_or(&constant_item, |e| &e.items[j]);
         let th_key = theta_e.as_ref().map_or("theta", |e| e.key.as_str()).to_string();
         let r_key = r_e.as_ref().map_or("r", |e| e.key.as_str()).to_string();
-        let (slot_key, slot_item) = match sigma[j] {
+        let (slot_key, slot_item, given) = match sigma[j] {
             0 => {
                 rr[j] = r.number(&r_key, j + 1, r_item);
-                (th_key, th_item)
+                (th_key, th_item, theta_e.is_some())
             }
             1 => {
                 theta[j] = r.number(&th_key, j + 1, th_item);
-                (r_key, r_item)
+                (r_key, r_item, r_e.is_some())
             }
             _ => {
                 theta[j] = r.number(&th_key, j + 1, th_item);
@@ -210,27 +233,49 @@ fn joint_slots(r: &mut Reader, sigma: &[i64]) -> Result<Slots, ModelError> {
             }
         };
         let var = joint_var(r.file, &slot_key, j + 1, slot_item)?;
-        if var.symbol.is_none() && !slot_item.params_used.is_empty() {
-            r.warnings.push(Warning {
-                element: element(&slot_key, j + 1),
-                message: format!(
-                    "--param {} gives the joint slot a value: frame {} is still a moving joint (named j{}) with that offset; use --lock to fix a joint",
-                    slot_item.params_used.join(", --param "),
-                    j + 1,
-                    j + 1
-                ),
-            });
+        if var.symbol.is_some() || !given {
+            vars.push(var);
+            continue;
         }
-        vars.push(var);
+        // A constant in the joint slot: the frame is fixed at that value.
+        let (name, unit) = if sigma[j] == 0 { ("th", "θ") } else { ("r", "r") };
+        let slot = if sigma[j] == 0 { &mut theta[j] } else { &mut rr[j] };
+        *slot = var.offset;
+        constant_slot[j] = true;
+        let variable = format!("{name}{}", j + 1);
+        let text = slot_item.text.trim();
+        let moving = if var.offset == 0.0 && slot_item.params_used.is_empty() {
+            variable
+        } else if let Some(rest) = text.strip_prefix('-') {
+            format!("{variable} - {}", rest.trim_start())
+        } else {
+            format!("{variable} + {text}")
+        };
+        let what = if slot_item.params_used.is_empty() {
+            format!("`{text}` is a constant")
+        } else {
+            format!("`{text}` is a constant (--param {})", slot_item.params_used.join(", --param "))
+        };
+        r.warnings.push(Warning {
+            element: element(&slot_key, j + 1),
+            message: format!(
+                "{what}, so frame {} is fixed at {unit} = {} (a constant in the joint variable's place, as SYMORO+ \
+                 reads it); for a moving joint with that offset write `{moving}`",
+                j + 1,
+                var.offset
+            ),
+        });
+        vars.push(JointVar { offset: 0.0, symbol: None });
     }
-    Ok(Slots { theta, r: rr, vars })
+    Ok(Slots { theta, r: rr, vars, constant_slot })
 }
 
-/// `theta`, `r` and the joint variables, as in [`Frames`].
+/// `theta`, `r`, the joint variables and the frames fixed by a constant slot, as in [`Frames`].
 struct Slots {
     theta: Vec<Real>,
     r: Vec<Real>,
     vars: Vec<JointVar>,
+    constant_slot: Vec<bool>,
 }
 
 /// The joint slot's value: a constant offset plus at most the joint variable with coefficient ±1.
@@ -281,12 +326,16 @@ fn joint_var(file: &str, key: &str, index: usize, item: &Item) -> Result<JointVa
     }
 }
 
-/// The inertial and drive columns of every link, and the external wrenches that are ignored.
+/// The inertial and drive columns of every link, and its external wrench.
 pub(super) struct Inertial {
     /// `XX … M`, `IA FV FS` by key, one value per link (0 when the key is absent).
     columns: BTreeMap<&'static str, Vec<Real>>,
-    /// `KEY = value at index i` for every non-zero external force or moment.
-    pub(super) wrench_notes: Vec<String>,
+    /// Per link: the wrench `[CX CY CZ; FX FY FZ]` it exerts on the environment (frame `j`, moment
+    /// about its origin), the entries without a value taken as 0.
+    pub(super) wrenches: Vec<Force>,
+    /// `KEY = text at index i` for every external force or moment entry that keeps a symbol
+    /// without a value (openSYMORO writes `FX6 …` for the last link by default).
+    pub(super) unknown_wrenches: Vec<String>,
     /// Per joint (`NJ` values): its stiffness `k` when `eta = 1` (a flexible joint).
     pub(super) flexible: Vec<Option<Real>>,
 }
@@ -304,13 +353,19 @@ fn inertial(r: &mut Reader, n: usize, nj: usize) -> Result<Inertial, ModelError>
         let v = r.numbers(key, n, "NL", 0.0)?;
         columns.insert(*key, v);
     }
-    let mut wrench_notes = Vec::new();
-    for key in WRENCH_KEYS {
-        if let Some(e) = r.list(key, n, "NL")? {
-            for (i, it) in e.items.iter().enumerate() {
-                if it.val.c != 0.0 || !it.val.is_constant() {
-                    wrench_notes.push(format!("{} = {} at index {}", e.key, it.text, i + 1));
-                }
+    let mut wrenches = vec![Force::zero(); n];
+    let mut unknown_wrenches = Vec::new();
+    for (k, key) in WRENCH_KEYS.iter().enumerate() {
+        let Some(e) = r.list(key, n, "NL")? else { continue };
+        for (i, it) in e.items.iter().enumerate() {
+            if !it.val.is_constant() {
+                unknown_wrenches.push(format!("{} = {} at index {}", e.key, it.text, i + 1));
+                continue;
+            }
+            // FX FY FZ are the force, CX CY CZ the moment.
+            match k {
+                0..=2 => wrenches[i].lin[k] = it.val.c,
+                _ => wrenches[i].ang[k - 3] = it.val.c,
             }
         }
     }
@@ -318,7 +373,7 @@ fn inertial(r: &mut Reader, n: usize, nj: usize) -> Result<Inertial, ModelError>
         r.list(key, nj, "NJ")?;
     }
     let flexible = flexibility(r, nj)?;
-    Ok(Inertial { columns, wrench_notes, flexible })
+    Ok(Inertial { columns, wrenches, unknown_wrenches, flexible })
 }
 
 /// `eta` and `k` (openSYMORO's flexible joints, `NJ` values each): `eta_j` is 0 or 1, and a
