@@ -108,7 +108,7 @@ fn benches(c: &mut Criterion) {
     bench(&mut group, "runtime", "observers::step", &states, |s| {
         let r0 = momentum.step(&mut dynamics, &s.q, &s.qd, &tau, &[]).map(|r| r[0]).ok();
         let t = momentum.kinetic_energy();
-        (r0, energy.step(&mut dynamics, &s.q, &s.qd, &tau, Some(t)).ok())
+        (r0, energy.step(&mut dynamics, &s.q, &s.qd, &tau, &[], Some(t)).ok())
     });
     group.finish();
 }

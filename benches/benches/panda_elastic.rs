@@ -152,7 +152,7 @@ fn rigid(group: &mut BenchmarkGroup<'_, WallTime>, states: &[State]) {
     bench(group, "runtime", "rigid observers::step", states, |s| {
         let r0 = momentum.step(&mut dynamics, &s.q, &s.qd, &s.tau_m, &[]).map(|r| r[0]).ok();
         let t = momentum.kinetic_energy();
-        (r0, energy.step(&mut dynamics, &s.q, &s.qd, &s.tau_m, Some(t)).ok())
+        (r0, energy.step(&mut dynamics, &s.q, &s.qd, &s.tau_m, &[], Some(t)).ok())
     });
 }
 

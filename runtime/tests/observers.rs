@@ -166,7 +166,7 @@ fn energy_residual_estimates_contact_power() {
     let alpha = (-gain * s.control_dt).exp();
     let (mut f, mut worst, mut peak) = (0.0, 0.0f64, 0.0f64);
     for (k, x) in log.iter().enumerate() {
-        let sigma = obs.step(&mut d, &x.q, &x.qd, &x.tau, None).unwrap();
+        let sigma = obs.step(&mut d, &x.q, &x.qd, &x.tau, &[], None).unwrap();
         if k == 0 {
             continue;
         }
@@ -234,7 +234,7 @@ fn observer_steps_do_not_allocate() {
         for _ in 0..10 {
             obs.step(&mut d, &q, &qd, &tau, &[]).unwrap();
             let t = obs.kinetic_energy();
-            e.step(&mut d, &q, &qd, &tau, Some(t)).unwrap();
+            e.step(&mut d, &q, &qd, &tau, &[], Some(t)).unwrap();
         }
     });
     assert_eq!(info.count_total, 0);

@@ -198,7 +198,7 @@ fn tree_reference() -> Robot {
         ("th2", rev, "link1", "link2", kk(0., 0., -FRAC_PI_2, 0.1, FRAC_PI_2, 0.), 1.0, (0.02, 0.2, 2.0)),
         ("r3", pri, "link1", "link3", kk(PI / 3., 0.05, FRAC_PI_2, 0.05, PI / 6., 0.2), 1.0, (0.03, 0.3, 3.0)),
         ("j4", JointSpecKind::Fixed, "link2", "link4", kk(FRAC_PI_4, 0.1, 0.3, 0.2, -0.4, 0.05), 1.0, (0., 0., 0.)),
-        ("j5", rev, "link3", "link5", kk(-0.2, 0.02, -FRAC_PI_4, 0.15, 0.3, 0.07), 1.0, (0.05, 0.5, 5.0)),
+        ("th5", rev, "link3", "link5", kk(-0.2, 0.02, -FRAC_PI_4, 0.15, 0.3, 0.07), 1.0, (0.05, 0.5, 5.0)),
         ("th6", rev, "link2", "link6", kk(0., 0., FRAC_PI_2, 0.12, -0.1, 0.), -1.0, (0.06, 0.6, 6.0)),
     ];
     for (name, kind, parent, child, origin, sign, (ia, fv, fs)) in joints {
@@ -222,7 +222,7 @@ fn tree_with_fixed_and_prismatic_frames_matches_a_direct_model() {
     let robot = par::from_str(&fixture("tree.par"), "tree.par", &[]).unwrap();
     assert_eq!(robot.name(), "tree6");
     let names: Vec<&str> = robot.joints().iter().map(|j| j.name.as_str()).collect();
-    assert_eq!(names, ["th1", "th2", "r3", "j5", "th6"]);
+    assert_eq!(names, ["th1", "th2", "r3", "th5", "th6"]);
     assert_eq!(robot.joints()[2].kind, JointKind::Prismatic);
     let parents: Vec<Option<usize>> = (0..robot.dof()).map(|i| robot.parent(i)).collect();
     assert_eq!(parents, [None, Some(0), Some(0), Some(2), Some(1)]);
@@ -276,7 +276,7 @@ fn missing_parameters_are_named_and_can_be_supplied() {
     let numeric = text.replace("D3}", "0.45}").replace("G3}", "-9.81}");
     let reference = par::from_str(&numeric, "num.par", &[]).unwrap();
     assert_same_dynamics(&robot, &reference, 10, 5, 0.0);
-    // The ignored external wrench symbols are reported.
+    // The external wrench symbols without a value are reported (and taken as 0).
     assert!(robot.warnings().iter().any(|w| w.to_string().contains("FX = FX3")), "{:?}", robot.warnings());
 
     // Through the loader, as `--param` does.
@@ -294,10 +294,36 @@ fn missing_parameters_are_named_and_can_be_supplied() {
 #[test]
 fn symbols_in_joint_slots() {
     let base = fixture("planar2r.par");
-    // A numeric theta is a joint with that offset and no symbol.
-    let r = parse(&base.replace("theta = {th1,th2}", "theta = {th1,0.3}")).unwrap();
-    assert_eq!(r.joints()[1].name, "j2");
-    assert!((r.joints()[1].placement.rot - rot_z(0.3)).abs().max() < 1e-15);
+    // A constant in a revolute joint's theta fixes the frame at that angle (as SYMORO+ reads it):
+    // the robot is the one with a moving `th2 + 0.3` locked at th2 = 0, and a warning says how to
+    // write that moving joint.
+    let warned = |r: &Robot, element: &str, says: &[&str]| {
+        r.warnings().iter().any(|w| w.element == element && says.iter().all(|s| w.message.contains(s)))
+    };
+    let fixed = parse(&base.replace("theta = {th1,th2}", "theta = {th1,0.3}")).unwrap();
+    let moving = parse(&base.replace("theta = {th1,th2}", "theta = {th1,th2 + 0.3}")).unwrap();
+    assert_eq!((fixed.dof(), moving.dof(), moving.joints()[1].name.as_str()), (1, 2, "th2"));
+    assert_same_dynamics(&fixed, &moving.lock("th2", 0.0).unwrap(), 10, 7, 1e-14);
+    assert!(
+        warned(&fixed, "key theta, index 2", &["`0.3` is a constant", "frame 2 is fixed at θ = 0.3", "`th2 + 0.3`"]),
+        "{:?}",
+        fixed.warnings()
+    );
+    assert!(!warned(&moving, "key theta, index 2", &["fixed"]), "{:?}", moving.warnings());
+    // A negative constant, a constant from --param, and a prismatic joint's constant r.
+    let r = parse(&base.replace("theta = {th1,th2}", "theta = {th1,-pi/4}")).unwrap();
+    assert!(warned(&r, "key theta, index 2", &["`th2 - pi/4`"]), "{:?}", r.warnings());
+    let r = par::from_str(&base.replace("theta = {th1,th2}", "theta = {th1,A}"), "t.par", &params(&[("A", 0.25)]));
+    let r = r.unwrap();
+    assert_eq!(r.dof(), 1);
+    assert!(warned(&r, "key theta, index 2", &["(--param A)", "θ = 0.25", "`th2 + A`"]), "{:?}", r.warnings());
+    let prismatic = base.replace("sigma = {0,0}", "sigma = {0,1}").replace("theta = {th1,th2}", "theta = {th1,0}");
+    let r = parse(&prismatic.replace("r = {0,0}", "r = {0,0.1}")).unwrap();
+    assert_eq!(r.dof(), 1);
+    assert!(warned(&r, "key r, index 2", &["fixed at r = 0.1", "`r2 + 0.1`"]), "{:?}", r.warnings());
+    // A joint slot left out (no theta key) is a moving joint, as openSYMORO's default `th<j>`.
+    let r = parse(&base.replace("theta = {th1,th2}\n", "")).unwrap();
+    assert_eq!(r.dof(), 2);
     // Offsets, reversed variables.
     let r = parse(&base.replace("theta = {th1,th2}", "theta = {th1 - pi/2, -q2 + 2*pi/3}")).unwrap();
     assert_eq!((r.joints()[0].name.as_str(), r.joints()[1].name.as_str()), ("th1", "q2"));

@@ -51,7 +51,7 @@ fn generated_observer_matches_the_generic_one_on_panda() {
     let (mut worst_r, mut worst_s, mut peak) = (0.0f64, 0.0f64, 0.0f64);
     for s in &log {
         let r = generic.step(&mut rt, &s.q, &s.qd, &s.tau, &[]).unwrap().clone();
-        let sigma = energy.step(&mut rt, &s.q, &s.qd, &s.tau, Some(generic.kinetic_energy())).unwrap();
+        let sigma = energy.step(&mut rt, &s.q, &s.qd, &s.tau, &[], Some(generic.kinetic_energy())).unwrap();
         let arr = |v: &[f64]| -> [f64; 7] { v.try_into().unwrap() };
         assert!(gen_obs.step(&arr(&s.q), &arr(&s.qd), &arr(&s.tau)));
         for i in 0..n {

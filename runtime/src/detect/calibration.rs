@@ -2,7 +2,7 @@
 //! engine behind `resgen calibrate`).
 
 use super::DetectError;
-use super::residuals::difference;
+use super::residuals::{KnownTorque, difference};
 use crate::Robot;
 use crate::dynamics::Dynamics;
 use crate::io::log::Log;
@@ -13,7 +13,8 @@ use crate::spatial::Real;
 
 /// Collision-free calibration data for seed 004's velocity-based thresholds from a log: the
 /// momentum residual (gain `gain`, exact discretization, the robot's friction model unless
-/// `friction` is false) and `ĥ` at every sample, with the log's velocities (or central differences).
+/// `friction` is false) and `ĥ` at every sample, with the log's velocities (or central differences);
+/// the links' known external wrenches are the observers' known torque.
 ///
 /// # Errors
 /// A log whose joint count differs from the robot's, fewer than two samples, a gain the observer
@@ -37,6 +38,7 @@ pub fn calibration_data<D: Dynamics + ?Sized>(
     let mut obs = MomentumObserver::new(cfg.clone()).map_err(DetectError::setup("momentum observer"))?;
     let mut mt = ModelTorque::new(&cfg).map_err(DetectError::setup("model torque filter"))?;
     let mut data = CalibrationData::new(&cfg).map_err(DetectError::setup("calibration data"))?;
+    let mut known = KnownTorque::new(robot);
     let mut qd = vec![0.0; n];
     for k in 0..log.len() {
         match &log.qd {
@@ -44,8 +46,9 @@ pub fn calibration_data<D: Dynamics + ?Sized>(
             None => difference(log, k, &mut qd),
         }
         let (t, q, tau) = (log.t[k], &log.q[k], &log.tau[k]);
-        let r = obs.step(dynamics, q, &qd, tau, &[]).map_err(DetectError::at(k, t))?.as_slice().to_vec();
-        let h = mt.step(&r, &qd, tau, &[]).map_err(DetectError::at(k, t))?;
+        let tau_known = known.at(robot, q, k, t)?;
+        let r = obs.step(dynamics, q, &qd, tau, tau_known).map_err(DetectError::at(k, t))?.as_slice().to_vec();
+        let h = mt.step(&r, &qd, tau, tau_known).map_err(DetectError::at(k, t))?;
         data.push(&qd, &r, h).map_err(DetectError::at(k, t))?;
     }
     Ok(data)

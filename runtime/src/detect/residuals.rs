@@ -3,13 +3,41 @@
 
 use super::{DetectError, Options, Thresholds, Trace, VelocitySource};
 use crate::Robot;
+use crate::algorithms::Data;
 use crate::dynamics::Dynamics;
 use crate::io::log::Log;
 use crate::observers::energy::EnergyObserver;
-use crate::observers::momentum::{MomentumConfig, MomentumObserver};
+use crate::observers::momentum::{MomentumConfig, MomentumObserver, link_wrench_torque};
 use crate::observers::velocity::{VelocityEstimator, VelocityObserver, VelocityObserverConfig};
 use crate::observers::velocity_threshold::{ModelTorque, VelocityDetector};
 use crate::spatial::Real;
+
+/// The known external joint torque of the robot's links' constant wrenches at each sample
+/// (`−τ_e(q)`, [`link_wrench_torque`]), the observers' `tau_known`; empty for a robot without them.
+pub(super) struct KnownTorque {
+    buffers: Option<(Data, Vec<Real>)>,
+}
+
+impl KnownTorque {
+    /// The known torque of `robot`'s links.
+    pub(super) fn new(robot: &Robot) -> Self {
+        KnownTorque { buffers: robot.has_external_wrenches().then(|| (Data::new(robot), vec![0.0; robot.dof()])) }
+    }
+
+    /// `τ_known` at sample `k` (positions `q`, time `t`): an empty slice when the links exert no wrench.
+    ///
+    /// # Errors
+    /// A torque that overflows, as an observer's refusal of the sample.
+    pub(super) fn at(&mut self, robot: &Robot, q: &[Real], k: usize, t: Real) -> Result<&[Real], DetectError> {
+        match &mut self.buffers {
+            None => Ok(&[]),
+            Some((data, out)) => {
+                link_wrench_torque(robot, data, q, out).map_err(DetectError::at(k, t))?;
+                Ok(out)
+            }
+        }
+    }
+}
 
 /// The model choices a log can settle: what the residual assumes about the plant.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -49,6 +77,7 @@ pub(super) fn residuals<D: Dynamics + ?Sized>(
     let n = robot.dof();
     let mut observers = Observers::new(robot, dt, options, choice)?;
     let mut velocity = Velocity::new(robot, log, dt, options.velocity, 0)?;
+    let mut known = KnownTorque::new(robot);
     let mut qd = vec![0.0; n];
     let len = log.len();
     let mut out = Residuals {
@@ -62,7 +91,8 @@ pub(super) fn residuals<D: Dynamics + ?Sized>(
     };
     for k in 0..len {
         velocity.at(dynamics, log, k, &mut qd)?;
-        observers.step(dynamics, log, k, &qd, &mut out)?;
+        let tau_known = known.at(robot, &log.q[k], k, log.t[k])?;
+        observers.step(dynamics, log, k, &qd, tau_known, &mut out)?;
     }
     Ok(out)
 }
@@ -89,12 +119,14 @@ pub(super) fn momentum_magnitudes<D: Dynamics + ?Sized>(
     let cfg = momentum_config(robot, dt, options, choice);
     let mut momentum = MomentumObserver::new(cfg).map_err(DetectError::setup("momentum observer"))?;
     let mut velocity = Velocity::new(robot, log, dt, options.velocity, range.start)?;
+    let mut known = KnownTorque::new(robot);
     let mut qd = vec![0.0; robot.dof()];
     let start = range.start;
     for k in range {
         velocity.at(dynamics, log, k, &mut qd)?;
         let (t, q, tau) = (log.t[k], &log.q[k], &log.tau[k]);
-        let r = momentum.step(dynamics, q, &qd, tau, &[]).map_err(DetectError::at(k, t))?;
+        let tau_known = known.at(robot, q, k, t)?;
+        let r = momentum.step(dynamics, q, &qd, tau, tau_known).map_err(DetectError::at(k, t))?;
         if k - start >= skip {
             for (m, v) in magnitudes.iter_mut().zip(r.iter()) {
                 m.push(v.abs());
@@ -171,29 +203,32 @@ impl Observers {
         Ok(Observers { momentum, low_gain, energy, calibrated })
     }
 
-    /// Steps every observer on sample `k` with velocity `qd`; appends the results to `out`.
+    /// Steps every observer on sample `k` with velocity `qd` and the known external torque
+    /// `tau_known` (empty: none); appends the results to `out`.
     fn step<D: Dynamics + ?Sized>(
         &mut self,
         dynamics: &mut D,
         log: &Log,
         k: usize,
         qd: &[Real],
+        tau_known: &[Real],
         out: &mut Residuals,
     ) -> Result<(), DetectError> {
         let (t, q, tau) = (log.t[k], &log.q[k], &log.tau[k]);
-        let r = self.momentum.step(dynamics, q, qd, tau, &[]).map_err(DetectError::at(k, t))?.as_slice().to_vec();
+        let r =
+            self.momentum.step(dynamics, q, qd, tau, tau_known).map_err(DetectError::at(k, t))?.as_slice().to_vec();
         if let (Some(lo), Some(trace)) = (&mut self.low_gain, &mut out.low_gain) {
-            let rl = lo.step(dynamics, q, qd, tau, &[]).map_err(DetectError::at(k, t))?;
+            let rl = lo.step(dynamics, q, qd, tau, tau_known).map_err(DetectError::at(k, t))?;
             trace.extend_from_slice(rl.as_slice());
         }
         if let (Some((mt, det)), Some(flags)) = (&mut self.calibrated, &mut out.exceeded) {
-            let h = mt.step(&r, qd, tau, &[]).map_err(DetectError::at(k, t))?;
+            let h = mt.step(&r, qd, tau, tau_known).map_err(DetectError::at(k, t))?;
             flags.extend_from_slice(det.step(&r, qd, h).map_err(DetectError::at(k, t))?);
         }
         out.trace.r.push(r);
         if let Some(e) = &mut self.energy {
             let kinetic = self.momentum.kinetic_energy();
-            out.trace.sigma.push(e.step(dynamics, q, qd, tau, Some(kinetic)).map_err(DetectError::at(k, t))?);
+            out.trace.sigma.push(e.step(dynamics, q, qd, tau, tau_known, Some(kinetic)).map_err(DetectError::at(k, t))?);
         }
         out.trace.t.push(t);
         Ok(())

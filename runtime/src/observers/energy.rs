@@ -3,13 +3,16 @@
 //! Source: De Luca, Albu-Schäffer, Haddadin, Hirzinger, "Collision detection and safe reaction with
 //! the DLR-III lightweight manipulator arm", IROS 2006; seed `003` eq. (3)–(4), seed `000`:
 //!
-//! `σ(t) = k_σ ( E(t) − E(0) − ∫₀ᵗ (q̇ᵀ (τ_m − τ_f) + σ) ds )`, `E = T + U`,
+//! `σ(t) = k_σ ( E(t) − E(0) − ∫₀ᵗ (q̇ᵀ (τ_m + τ_known − τ_f) + σ) ds )`, `E = T + U`,
 //!
-//! so that `σ̇ = k_σ (q̇ᵀ τ_ext − σ)`: `σ` estimates the power of the external forces. It is one
-//! scalar (cheap, no isolation) and blind when the robot stands still.
+//! so that `σ̇ = k_σ (q̇ᵀ τ_ext − σ)`: `σ` estimates the power of the external forces other than the
+//! known ones `τ_known` (a wrist force/torque sensor's `Jᵀ F`, the links' constant external
+//! wrenches `−τ_e`, as for the momentum residual, [`super::momentum`]). It is one scalar (cheap,
+//! no isolation) and blind when the robot stands still.
 //! Discretizations as for the momentum residual ([`super::momentum::Discretization`]), with the
-//! motor torque of sample `k` held until sample `k + 1`: the input power over a step is
-//! `½ (q̇_{k−1} + q̇_k)ᵀ τ_{k−1}` (exact) or `q̇_{k−1}ᵀ τ_{k−1}` (Euler), minus the friction power.
+//! input torque `τ = τ_m + τ_known` of sample `k` held until sample `k + 1`: the input power over a
+//! step is `½ (q̇_{k−1} + q̇_k)ᵀ τ_{k−1}` (exact) or `q̇_{k−1}ᵀ τ_{k−1}` (Euler), minus the friction
+//! power.
 
 use super::momentum::Discretization;
 use super::{Friction, ObserverError, check_friction, check_result};
@@ -89,9 +92,11 @@ impl EnergyObserver {
         self.sigma
     }
 
-    /// One sample. `kinetic_energy` may pass `T(q, q̇)` already computed this step (e.g.
+    /// One sample: joint positions `q`, velocities `qd`, motor torques `tau_m` and an optional known
+    /// external joint torque `tau_known` (empty slice: none), each of length `n`. `kinetic_energy`
+    /// may pass `T(q, q̇)` already computed this step (e.g.
     /// [`MomentumObserver::kinetic_energy`](super::momentum::MomentumObserver::kinetic_energy)) to
-    /// avoid a second evaluation; otherwise it is computed.
+    /// avoid a second evaluation; otherwise it is computed. Returns `σ` (W).
     ///
     /// # Errors
     /// A length mismatch, a non-finite input (`kinetic_energy` included), or finite inputs so large
@@ -102,15 +107,24 @@ impl EnergyObserver {
         q: &[Real],
         qd: &[Real],
         tau_m: &[Real],
+        tau_known: &[Real],
         kinetic_energy: Option<Real>,
     ) -> Result<Real, ObserverError> {
         let n = self.friction.len();
         check_len("q", q.len(), n)?;
         check_len("qd", qd.len(), n)?;
         check_len("tau_m", tau_m.len(), n)?;
+        if !tau_known.is_empty() {
+            check_len("tau_known", tau_known.len(), n)?;
+        }
         check_finite("q", q)?;
         check_finite("qd", qd)?;
         check_finite("tau_m", tau_m)?;
+        check_finite("tau_known", tau_known)?;
+        let input = |i: usize| (if self.actuated[i] { tau_m[i] } else { 0.0 }) + tau_known.get(i).copied().unwrap_or(0.0);
+        if let Some(i) = (0..n).find(|&i| !input(i).is_finite()) {
+            return Err(ObserverError::NonFinite { input: "input torque tau_m + tau_known (too large)", index: i });
+        }
         let t = match kinetic_energy {
             Some(t) => {
                 check_finite("kinetic_energy", &[t])?;
@@ -149,7 +163,7 @@ impl EnergyObserver {
         self.fric_prev = fric;
         for i in 0..n {
             self.qd_prev[i] = qd[i];
-            self.tau_prev[i] = if self.actuated[i] { tau_m[i] } else { 0.0 };
+            self.tau_prev[i] = input(i);
         }
         Ok(self.sigma)
     }

@@ -22,8 +22,9 @@
 //!   sampled `1 − e^{−K t}`.
 //!
 //! Underactuated robots: joints whose `Drive::actuated` is false get `τ_m = 0` (input matrix).
-//! A known external torque (e.g. a wrist F/T sensor's `Jᵀ F`, seed 002's `κ_ext` term) is an
-//! input like the motor torque (`τ = τ_m + τ_known`), so the residual only sees unexpected contacts.
+//! A known external torque (e.g. a wrist F/T sensor's `Jᵀ F`, seed 002's `κ_ext` term, computed by
+//! [`wrench_torque`], or the links' constant external wrenches, [`link_wrench_torque`]) is an input
+//! like the motor torque (`τ = τ_m + τ_known`), so the residual only sees unexpected contacts.
 
 use nalgebra::DVector;
 
@@ -417,4 +418,31 @@ pub fn wrench_torque<D: Dynamics + ?Sized>(
         *o = (0..6).map(|r| jac[(r, j)] * w[r]).sum();
     }
     check_result("joint torque (wrench too large)", out)
+}
+
+/// The known external joint torque `τ_known = −τ_e(q)` of the links' constant external wrenches
+/// (a `.par` file's `FX … CZ`, [`Body::external_wrench`](crate::model::Body)), into `out` (length
+/// `n`), for joint positions `q` (length `n`): the wrenches are exerted by the links on their
+/// environment, so the environment's torque on the joints is `−τ_e` with `τ_e = Σ_j J_jᵀ w_j`
+/// ([`crate::algorithms::external_wrench`], openSYMORO's convention). Passed as `tau_known` to
+/// [`MomentumObserver::step`] (or added to the wrist sensor's [`wrench_torque`]) it removes the
+/// wrenches from the residual, as the wrist force/torque compensation does for the sensed
+/// interaction. `data` holds the work buffers of `robot`; allocation-free.
+///
+/// # Errors
+/// Wrong lengths, non-finite positions, or a torque that overflows (`out` then holds no meaningful
+/// value).
+pub fn link_wrench_torque(
+    robot: &Robot,
+    data: &mut crate::algorithms::Data,
+    q: &[Real],
+    out: &mut [Real],
+) -> Result<(), ObserverError> {
+    check_len("out", out.len(), robot.dof())?;
+    check_finite("q", q)?;
+    let tau_e = crate::algorithms::external_wrench::external_wrench_torque(robot, data, q)?;
+    for (o, t) in out.iter_mut().zip(tau_e.iter()) {
+        *o = -t;
+    }
+    check_result("joint torque of the links' external wrenches (q too large?)", out)
 }

@@ -1,11 +1,13 @@
 //! The controller: PD + gravity compensation or computed torque, evaluated at the control rate on
-//! the controller's (possibly erroneous) model of the robot.
+//! the controller's (possibly erroneous) model of the robot; both add the joint torque `τ̂_e(q)` of
+//! the links' known external wrenches ([`crate::algorithms::external_wrench`]), as they do `ĝ(q)`.
 
 use nalgebra::{DMatrix, DVector};
 
 use super::Controller;
 use super::error::ScenarioError;
 use crate::Robot;
+use crate::algorithms::{Data, external_wrench};
 use crate::dynamics::{Dynamics, RuntimeDynamics};
 use crate::spatial::Real;
 
@@ -17,6 +19,8 @@ pub(super) struct ControlLaw<'s> {
     pub(super) model: RuntimeDynamics,
     pub(super) mq: DMatrix<Real>,
     pub(super) buf: DVector<Real>,
+    /// Work buffers of the controller model's external-wrench torque.
+    pub(super) wrench_data: Data,
 }
 
 impl ControlLaw<'_> {
@@ -53,6 +57,12 @@ impl ControlLaw<'_> {
                     tau[i] = ma[i] + self.buf[i];
                 }
             }
+        }
+        // The links' known external wrenches are compensated as gravity is: `+ τ̂_e(q)`.
+        let model = self.model.robot();
+        if model.has_external_wrenches() {
+            let tau_e = external_wrench::external_wrench_torque(model, &mut self.wrench_data, qm)?;
+            tau.iter_mut().zip(tau_e.iter()).for_each(|(t, e)| *t += e);
         }
         for (i, j) in plant.joints().iter().enumerate() {
             if !j.drive.actuated {

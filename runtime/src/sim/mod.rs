@@ -1,11 +1,12 @@
 //! Simulation of a robot under a discrete-time controller, with contacts, actuator faults, sensor
 //! noise and model error: the test bench of the observers.
 //!
-//! Plant: forward dynamics `q̈ = M(q)⁻¹ (τ_applied + Σ J_cᵀ F − C(q, q̇) q̇ − g(q) − τ_f(q̇))`
-//! (Featherstone RBDA §6.1, via CRBA and RNEA with external forces) integrated with the classical
-//! fourth-order Runge–Kutta method at a fine step. Controller: sampled at the control period and
-//! held (zero-order hold), as in the YuMi study (seed 001): PD + gravity compensation, or computed
-//! torque `τ = M̂(q̈_d + K_p e + K_d ė) + n̂`. Model error: multiplicative factors on mass, CoM and
+//! Plant: forward dynamics `q̈ = M(q)⁻¹ (τ_applied + Σ J_cᵀ F − C(q, q̇) q̇ − g(q) − τ_e(q) − τ_f(q̇))`
+//! (Featherstone RBDA §6.1, via CRBA and RNEA with external forces; `τ_e` the joint torque of the
+//! links' known constant wrenches, [`crate::algorithms::external_wrench`]) integrated with the
+//! classical fourth-order Runge–Kutta method at a fine step. Controller: sampled at the control
+//! period and held (zero-order hold), as in the YuMi study (seed 001): PD + gravity compensation, or
+//! computed torque `τ = M̂(q̈_d + K_p e + K_d ė) + n̂`, both plus `τ̂_e(q)`. Model error: multiplicative factors on mass, CoM and
 //! inertia per link (seed 001, "Uncertain model").
 //!
 //! A run never writes a made-up value: the scenario is checked before it starts (`check`: sizes,
@@ -216,7 +217,7 @@ pub struct Sample {
     /// Ground truth: true positions.
     pub q_true: Vec<Real>,
     /// Ground truth: external joint torque `Σ J_cᵀ F` of the contacts active at `t` (they act on the
-    /// interval from `t` to the next sample).
+    /// interval from `t` to the next sample); the links' known constant wrenches are not in it.
     pub tau_ext: Vec<Real>,
     /// Ground truth: fault torque `τ_applied − τ_commanded`.
     pub tau_fault: Vec<Real>,
@@ -246,6 +247,7 @@ pub fn simulate(plant: &Robot, controller_model: &Robot, scenario: &Scenario) ->
         model: RuntimeDynamics::new(controller_model.clone()),
         mq: DMatrix::zeros(n, n),
         buf: DVector::zeros(n),
+        wrench_data: Data::new(controller_model),
     };
     let mut p = Plant {
         robot: plant,

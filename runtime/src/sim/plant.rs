@@ -1,6 +1,7 @@
-//! The plant: forward dynamics `q̈ = M(q)⁻¹ (τ_applied + Σ J_cᵀ F − C(q, q̇) q̇ − g(q) − τ_f(q̇))`
-//! (Featherstone RBDA §6.1, via CRBA and RNEA with external forces), integrated with the classical
-//! fourth-order Runge–Kutta method at a fine step.
+//! The plant: forward dynamics `q̈ = M(q)⁻¹ (τ_applied + Σ J_cᵀ F − C(q, q̇) q̇ − g(q) − τ_e(q) −
+//! τ_f(q̇))` (Featherstone RBDA §6.1, via CRBA and RNEA with external forces; `τ_e` the joint torque
+//! of the links' known constant wrenches), integrated with the classical fourth-order Runge–Kutta
+//! method at a fine step.
 //!
 //! Every step checks what it computes: a non-finite contact force, bias, friction torque, inertia
 //! matrix or acceleration, and a singular inertia matrix, are errors with the time and the
@@ -11,7 +12,7 @@ use nalgebra::{DMatrix, DVector};
 use super::error::{ScenarioError, Singularity};
 use super::{Contact, Scenario};
 use crate::Robot;
-use crate::algorithms::{Data, crba, fk, jacobian, rnea};
+use crate::algorithms::{Data, crba, external_wrench, fk, jacobian, rnea};
 use crate::spatial::{Force, Real};
 
 /// A time rounded to the nanosecond, for messages.
@@ -162,6 +163,11 @@ impl Plant<'_> {
         let hint = "the state or the contact forces are too large";
         finite(self.robot, t, bias.as_slice(), "bias torque (Coriolis, gravity, contacts) of joint ", hint)?;
         let mut rhs = DVector::from_column_slice(tau) - bias;
+        if self.robot.has_external_wrenches() {
+            rhs -= external_wrench::external_wrench_torque(self.robot, &mut self.data, q)?;
+            let hint = "the links' external wrenches or the positions are too large";
+            finite(self.robot, t, rhs.as_slice(), "torque of the links' external wrenches at joint ", hint)?;
+        }
         if self.friction {
             for (i, j) in self.robot.joints().iter().enumerate() {
                 let s = if qd[i] > 0.0 {

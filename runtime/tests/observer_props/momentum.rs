@@ -148,10 +148,10 @@ proptest! {
             let before = obs.residual().to_bits();
             let t_arg: Vec<f64> = t.iter().copied().collect();
             let want = expect(&[("q", &a[0], n), ("qd", &a[1], n), ("tau_m", &a[2], n), ("kinetic_energy", &t_arg, t_arg.len())]);
-            match obs.step(&mut d, &a[0], &a[1], &a[2], *t) {
+            match obs.step(&mut d, &a[0], &a[1], &a[2], &[], *t) {
                 Ok(sigma) => {
                     prop_assert_eq!(&want, &Expect::Accept);
-                    prop_assert_eq!(twin.step(&mut d, &a[0], &a[1], &a[2], *t).map(f64::to_bits), Ok(sigma.to_bits()));
+                    prop_assert_eq!(twin.step(&mut d, &a[0], &a[1], &a[2], &[], *t).map(f64::to_bits), Ok(sigma.to_bits()));
                     check_accepted(&obs, &[sigma])?;
                 }
                 Err(e) => {

@@ -77,11 +77,11 @@ fn energy_refuses_a_motor_power_that_overflows_and_names_a_bad_kinetic_energy() 
     let (_, mut d) = robot(2, 0);
     let mut obs =
         EnergyObserver::new(10.0, 1e-3, Discretization::Exact, vec![Friction::NONE; 2], vec![true; 2]).unwrap();
-    obs.step(&mut d, &[0.0; 2], &[1e200; 2], &[1e200; 2], Some(0.0)).unwrap();
-    let e = obs.step(&mut d, &[0.0; 2], &[1e200; 2], &[1e200; 2], Some(0.0)).unwrap_err();
+    obs.step(&mut d, &[0.0; 2], &[1e200; 2], &[1e200; 2], &[], Some(0.0)).unwrap();
+    let e = obs.step(&mut d, &[0.0; 2], &[1e200; 2], &[1e200; 2], &[], Some(0.0)).unwrap_err();
     assert!(is_non_finite(&e), "{e}");
     assert_eq!(obs.residual(), 0.0);
-    let e = obs.step(&mut d, &[0.0; 2], &[0.0; 2], &[0.0; 2], Some(f64::NAN)).unwrap_err();
+    let e = obs.step(&mut d, &[0.0; 2], &[0.0; 2], &[0.0; 2], &[], Some(f64::NAN)).unwrap_err();
     assert_eq!(e, ObserverError::NonFinite { input: "kinetic_energy", index: 0 });
 }
 
