@@ -149,3 +149,58 @@ fn a_failed_build_shows_the_compiler_output() {
     assert!(stderr.contains("building the generated code failed"), "{stderr}");
     assert!(stderr.contains("simulated compiler failure"), "{stderr}");
 }
+
+/// `resgen eval ROBOT --samples SAMPLES --backend BACKEND`; the parsed report.
+fn eval_file(robot: &std::path::Path, samples: &std::path::Path, backend: &str) -> Value {
+    let args: Vec<String> = vec![
+        "eval".into(),
+        robot.display().to_string(),
+        "--samples".into(),
+        samples.display().to_string(),
+        "--backend".into(),
+        backend.into(),
+    ];
+    let out = resgen(&args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "resgen {} failed: {stderr}", args.join(" "));
+    serde_json::from_slice(&out.stdout).expect("stdout is one JSON report")
+}
+
+#[test]
+fn eval_generated_adds_the_links_external_wrenches_as_the_runtime_does() {
+    // The YuMi .par with a force on link 4 and a force and a moment on the flange: the generated
+    // `external_wrench_torque` (transposed Jacobians) against the runtime's recursion, both in
+    // `tau`, which exceeds the rigid-body torque of the file without the wrenches by exactly it.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mut text = std::fs::read_to_string(robot_path("yumi_left.par")).expect("read");
+    for (key, list) in [("FX", "{0, 0, 0, 6, 0, 0, 0}"), ("FZ", "{0, 0, 0, 0, 0, 0, -15}"), ("CZ", "{0, 0, 0, 0, 0, 0, 0.8}")] {
+        text = text.replacen(&format!("{key} = {{0, 0, 0, 0, 0, 0, 0}}"), &format!("{key} = {list}"), 1);
+    }
+    let loaded = dir.path().join("yumi_wrench.par");
+    std::fs::write(&loaded, text).expect("write");
+    let want = reference("yumi_left");
+    let samples: Vec<Value> = want["samples"]
+        .as_array()
+        .expect("reference samples")
+        .iter()
+        .map(|s| json!({"q": s["q"], "qd": s["qd"], "qdd": s["qdd"]}))
+        .collect();
+    let path = dir.path().join("yumi.json");
+    std::fs::write(&path, json!({ "samples": samples }).to_string()).expect("write samples");
+    let generated = eval_file(&loaded, &path, "generated");
+    let runtime = eval_file(&loaded, &path, "runtime");
+    let plain = eval_file(&robot_path("yumi_left.par"), &path, "runtime");
+    let (gs, rs, ps) = (generated["samples"].as_array(), runtime["samples"].as_array(), plain["samples"].as_array());
+    let (gs, rs, ps) = (gs.expect("samples"), rs.expect("samples"), ps.expect("samples"));
+    for (k, ((g, r), p)) in gs.iter().zip(rs).zip(ps).enumerate() {
+        for q in ["tau", "external_wrench_torque"] {
+            let (scaled, _) = max_scaled_error(&g[q], &r[q], 1e-12, 1e-10).unwrap_or_else(|e| panic!("{k} {q}: {e}"));
+            assert!(scaled <= 1.0, "sample {k} {q}: generated {} vs runtime {}", g[q], r[q]);
+        }
+        assert!(p.get("external_wrench_torque").is_none(), "{p}");
+        let tau_e: Vec<f64> = r["external_wrench_torque"].as_array().expect("τ_e").iter().filter_map(Value::as_f64).collect();
+        let added: Vec<f64> = (0..7).map(|i| r["tau"][i].as_f64().unwrap() - p["tau"][i].as_f64().unwrap()).collect();
+        let err = added.iter().zip(&tau_e).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(err < 1e-9 && tau_e.iter().any(|v| v.abs() > 0.1), "sample {k}: {added:?} vs {tau_e:?}");
+    }
+}

@@ -21,6 +21,7 @@ fn run(name: &str, edits: &[(&str, &str)], args: &[&str]) -> (Option<i32>, Strin
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join(name), text).unwrap();
     std::fs::write(dir.path().join("s.json"), r#"{"samples":[{"q":[0,0],"qd":[0,0],"qdd":[0,0]}]}"#).unwrap();
+    std::fs::write(dir.path().join("one.json"), r#"{"samples":[{"q":[0],"qd":[0],"qdd":[0]}]}"#).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_resgen")).current_dir(dir.path()).args(args).output().unwrap();
     (out.status.code(), String::from_utf8(out.stderr).unwrap())
 }
@@ -83,4 +84,28 @@ fn flexible_joints_are_read_not_ignored() {
                 model makes every moving joint elastic; give the rigid joints eta = 1 with a large stiffness k (a \
                 stiff spring), or set every eta to 0\n";
     assert_eq!(got, (Some(1), want.to_string()));
+}
+
+#[test]
+fn a_constant_theta_fixes_the_frame_and_says_how_to_keep_it_moving() {
+    // SYMORO+ reads a number in a revolute joint's theta as a constant angle: one degree of freedom
+    // is left (the samples file `one.json` has one joint).
+    let edits = [("theta = {th1,th2}", "theta = {th1,0.3}")];
+    let got = run("constant.par", &edits, &["eval", "constant.par", "--samples", "one.json"]);
+    let want = "warning: key theta, index 2: `0.3` is a constant, so frame 2 is fixed at θ = 0.3 (a constant in the \
+                joint variable's place, as SYMORO+ reads it); for a moving joint with that offset write `th2 + 0.3`\n";
+    assert_eq!(got, (Some(0), want.to_string()));
+}
+
+#[test]
+fn external_wrenches_are_applied_and_say_so() {
+    let edits = [("G = {0,-9.81,0}", "G = {0,-9.81,0}\nFX = {0,2}\nFY = {0,0}\nFZ = {0,0}\nCX = {0,0}\nCY = {0,0}\nCZ = {0,F2}")];
+    let got = run("wrench.par", &edits, &["eval", "wrench.par", "--samples", "s.json"]);
+    let want = "warning: keys FX FY FZ CX CY CZ: external wrenches on link(s) 2 are applied: constant wrenches the links \
+                exert on their environment (openSYMORO's convention: force and moment in the link's frame, moment about \
+                its origin); eval's tau includes their joint torque Jᵀw, the simulator applies them and the observers \
+                take them as known\n\
+                warning: keys FX FY FZ CX CY CZ: external forces and moments without a value (CZ = F2 at index 2) are \
+                taken as 0; give them values with --param to apply them as known wrenches\n";
+    assert_eq!(got, (Some(0), want.to_string()));
 }

@@ -124,3 +124,39 @@ fn the_derivation_never_calls_the_numeric_algorithms() {
     }
     assert!(files >= 6, "src/model has {files} files");
 }
+
+/// The joint torque of the links' external wrenches: the symbolic transposed Jacobians against the
+/// runtime's backward recursion, on random trees whose links (merged ones too) exert wrenches; a
+/// robot without wrenches derives none, and only a robot with some gets the generated function.
+#[test]
+fn the_external_wrench_torque_matches_the_runtime() {
+    use resgen_runtime::algorithms::external_wrench::external_wrench_torque;
+    use resgen_runtime::sample_models::random_tree_description;
+    use resgen_runtime::spatial::Force;
+    for (n, seed) in [(1, 4), (5, 5), (8, 6)] {
+        let options = TreeOptions { prismatic: 0.3, fixed: 0.4, oblique_axes: true, ..TreeOptions::default() };
+        let mut description = random_tree_description(n, seed, options);
+        let mut rng = SplitMix64::new(seed);
+        for l in description.links.iter_mut().skip(1) {
+            let mut v = || Vec3::new(rng.uniform(-5.0, 5.0), rng.uniform(-5.0, 5.0), rng.uniform(-5.0, 5.0));
+            l.external_wrench = Force::new(v(), v());
+        }
+        let robot = description.build().unwrap();
+        let d = derive(&robot, Selection::default());
+        let tau_e = d.external_wrench_torque.as_ref().expect("a robot with wrenches derives τ_e");
+        let mut data = Data::new(&robot);
+        for _ in 0..10 {
+            let (q, qd, qdd) = random_state(&robot, &mut rng);
+            let x = vars(&d, &q, &qd, &qdd, [0.0; 3]);
+            let want = external_wrench_torque(&robot, &mut data, &q).unwrap().clone();
+            close(&d.graph.eval(tau_e, &x), want.as_slice(), "τ_e", robot.name());
+        }
+        let lib = resgen_codegen::emit::krate::lib_rs(&robot, &d, "t.par", resgen_codegen::emit::krate::Mode::Crate);
+        assert!(lib.unwrap().lib_rs.contains("pub fn external_wrench_torque(q: &[f64; DOF])"));
+    }
+    let plain = random_tree(3, 1, TreeOptions::default()).unwrap();
+    let d = derive(&plain, Selection::default());
+    assert!(d.external_wrench_torque.is_none());
+    let lib = resgen_codegen::emit::krate::lib_rs(&plain, &d, "t.toml", resgen_codegen::emit::krate::Mode::Crate);
+    assert!(!lib.unwrap().lib_rs.contains("external_wrench_torque"));
+}
