@@ -349,7 +349,10 @@ pub fn build(
         robot_pkg = written.krate.package,
     );
     write_if_changed(&eval_dir.join("Cargo.toml"), cargo_toml.as_bytes())?;
-    write_if_changed(&eval_dir.join("src").join("main.rs"), main_rs(elastic.is_some(), robot.has_external_wrenches()).as_bytes())?;
+    write_if_changed(
+        &eval_dir.join("src").join("main.rs"),
+        main_rs(elastic.is_some(), robot.has_external_wrenches()).as_bytes(),
+    )?;
     let lock = eval_dir.join("Cargo.lock");
     if !lock.exists() {
         // Start from the workspace's resolution: same versions, all already downloaded.

@@ -173,7 +173,9 @@ fn eval_generated_adds_the_links_external_wrenches_as_the_runtime_does() {
     // `tau`, which exceeds the rigid-body torque of the file without the wrenches by exactly it.
     let dir = tempfile::tempdir().expect("temp dir");
     let mut text = std::fs::read_to_string(robot_path("yumi_left.par")).expect("read");
-    for (key, list) in [("FX", "{0, 0, 0, 6, 0, 0, 0}"), ("FZ", "{0, 0, 0, 0, 0, 0, -15}"), ("CZ", "{0, 0, 0, 0, 0, 0, 0.8}")] {
+    for (key, list) in
+        [("FX", "{0, 0, 0, 6, 0, 0, 0}"), ("FZ", "{0, 0, 0, 0, 0, 0, -15}"), ("CZ", "{0, 0, 0, 0, 0, 0, 0.8}")]
+    {
         text = text.replacen(&format!("{key} = {{0, 0, 0, 0, 0, 0, 0}}"), &format!("{key} = {list}"), 1);
     }
     let loaded = dir.path().join("yumi_wrench.par");
@@ -198,7 +200,8 @@ fn eval_generated_adds_the_links_external_wrenches_as_the_runtime_does() {
             assert!(scaled <= 1.0, "sample {k} {q}: generated {} vs runtime {}", g[q], r[q]);
         }
         assert!(p.get("external_wrench_torque").is_none(), "{p}");
-        let tau_e: Vec<f64> = r["external_wrench_torque"].as_array().expect("τ_e").iter().filter_map(Value::as_f64).collect();
+        let tau_e: Vec<f64> =
+            r["external_wrench_torque"].as_array().expect("τ_e").iter().filter_map(Value::as_f64).collect();
         let added: Vec<f64> = (0..7).map(|i| r["tau"][i].as_f64().unwrap() - p["tau"][i].as_f64().unwrap()).collect();
         let err = added.iter().zip(&tau_e).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
         assert!(err < 1e-9 && tau_e.iter().any(|v| v.abs() > 0.1), "sample {k}: {added:?} vs {tau_e:?}");

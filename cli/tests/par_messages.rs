@@ -99,7 +99,10 @@ fn a_constant_theta_fixes_the_frame_and_says_how_to_keep_it_moving() {
 
 #[test]
 fn external_wrenches_are_applied_and_say_so() {
-    let edits = [("G = {0,-9.81,0}", "G = {0,-9.81,0}\nFX = {0,2}\nFY = {0,0}\nFZ = {0,0}\nCX = {0,0}\nCY = {0,0}\nCZ = {0,F2}")];
+    let edits = [(
+        "G = {0,-9.81,0}",
+        "G = {0,-9.81,0}\nFX = {0,2}\nFY = {0,0}\nFZ = {0,0}\nCX = {0,0}\nCY = {0,0}\nCZ = {0,F2}",
+    )];
     let got = run("wrench.par", &edits, &["eval", "wrench.par", "--samples", "s.json"]);
     let want = "warning: keys FX FY FZ CX CY CZ: external wrenches on link(s) 2 are applied: constant wrenches the links \
                 exert on their environment (openSYMORO's convention: force and moment in the link's frame, moment about \

@@ -276,7 +276,11 @@ fn observers_that_know_the_wrenches_raise_no_alarm_and_those_that_do_not_do() {
         substeps: 4,
         q0: offset.clone(),
         qd0: vec![0.0; n],
-        reference: Reference::Sinusoid { offset, amplitude: vec![0.3; n], omega: (0..n).map(|i| 1.0 + 0.2 * i as Real).collect() },
+        reference: Reference::Sinusoid {
+            offset,
+            amplitude: vec![0.3; n],
+            omega: (0..n).map(|i| 1.0 + 0.2 * i as Real).collect(),
+        },
         controller: Controller::ComputedTorque { kp: vec![400.0; n], kd: vec![40.0; n] },
         contacts: vec![],
         faults: vec![],

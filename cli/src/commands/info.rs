@@ -269,7 +269,8 @@ fn joints(out: &mut String, robot: &Robot) {
     table(out, Some(1), &align, &rows);
 }
 
-/// Mass, CoM and principal moments of each moving body, in its body (joint) frame.
+/// Mass, CoM and principal moments of each moving body, in its body (joint) frame, and the
+/// external wrench it exerts (force, moment about the body origin) when some body has one.
 fn bodies(out: &mut String, robot: &Robot) {
     let _ =
         writeln!(out, "\nbodies (body i is moved by joint i; CoM in the body frame, principal moments about the CoM)");
@@ -277,15 +278,27 @@ fn bodies(out: &mut String, robot: &Robot) {
         let _ = writeln!(out, "  none");
         return;
     }
+    let wrenches = robot.has_external_wrenches();
     let mut rows = vec![["#", "name", "mass [kg]", "CoM [m]", "principal moments [kg·m²]"].map(String::from).to_vec()];
+    if wrenches {
+        rows[0].extend(["external force [N]", "external moment [N·m]"].map(String::from));
+    }
     for (i, b) in robot.bodies().iter().enumerate() {
         let inertia = &b.inertia;
         let com = inertia.com().map_or_else(|| "- (massless; moments about the origin)".to_string(), |c| vec3(&c));
         let mut moments: Vec<Real> = inertia.i_com().symmetric_eigenvalues().iter().copied().collect();
         moments.sort_by(Real::total_cmp);
-        rows.push(vec![(i + 1).to_string(), b.name.clone(), num(inertia.mass), com, list(&moments)]);
+        let mut row = vec![(i + 1).to_string(), b.name.clone(), num(inertia.mass), com, list(&moments)];
+        if wrenches {
+            row.extend([vec3(&b.external_wrench.lin), vec3(&b.external_wrench.ang)]);
+        }
+        rows.push(row);
     }
-    table(out, Some(1), &[Align::Right, Align::Left, Align::Right, Align::Left, Align::Left], &rows);
+    let mut align = vec![Align::Right, Align::Left, Align::Right, Align::Left, Align::Left];
+    if wrenches {
+        align.extend([Align::Left, Align::Left]);
+    }
+    table(out, Some(1), &align, &rows);
 }
 
 /// Every named frame with the body it is attached to and its origin in that body's frame.

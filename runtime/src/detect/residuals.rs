@@ -215,8 +215,7 @@ impl Observers {
         out: &mut Residuals,
     ) -> Result<(), DetectError> {
         let (t, q, tau) = (log.t[k], &log.q[k], &log.tau[k]);
-        let r =
-            self.momentum.step(dynamics, q, qd, tau, tau_known).map_err(DetectError::at(k, t))?.as_slice().to_vec();
+        let r = self.momentum.step(dynamics, q, qd, tau, tau_known).map_err(DetectError::at(k, t))?.as_slice().to_vec();
         if let (Some(lo), Some(trace)) = (&mut self.low_gain, &mut out.low_gain) {
             let rl = lo.step(dynamics, q, qd, tau, tau_known).map_err(DetectError::at(k, t))?;
             trace.extend_from_slice(rl.as_slice());
@@ -228,7 +227,9 @@ impl Observers {
         out.trace.r.push(r);
         if let Some(e) = &mut self.energy {
             let kinetic = self.momentum.kinetic_energy();
-            out.trace.sigma.push(e.step(dynamics, q, qd, tau, tau_known, Some(kinetic)).map_err(DetectError::at(k, t))?);
+            out.trace
+                .sigma
+                .push(e.step(dynamics, q, qd, tau, tau_known, Some(kinetic)).map_err(DetectError::at(k, t))?);
         }
         out.trace.t.push(t);
         Ok(())

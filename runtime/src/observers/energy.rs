@@ -121,7 +121,8 @@ impl EnergyObserver {
         check_finite("qd", qd)?;
         check_finite("tau_m", tau_m)?;
         check_finite("tau_known", tau_known)?;
-        let input = |i: usize| (if self.actuated[i] { tau_m[i] } else { 0.0 }) + tau_known.get(i).copied().unwrap_or(0.0);
+        let input =
+            |i: usize| (if self.actuated[i] { tau_m[i] } else { 0.0 }) + tau_known.get(i).copied().unwrap_or(0.0);
         if let Some(i) = (0..n).find(|&i| !input(i).is_finite()) {
             return Err(ObserverError::NonFinite { input: "input torque tau_m + tau_known (too large)", index: i });
         }

@@ -199,6 +199,12 @@ pub fn run(args: &DetectArgs) -> Result<(), Error> {
     }
     let log = Log::read(&args.log, robot.dof())?;
     let options = args.options(&log)?;
+    if robot.has_external_wrenches() && matches!(options.velocity, VelocitySource::Observer(_)) {
+        eprintln!(
+            "warning: the velocity observer does not take the links' external wrenches (FX … CZ) as known, so its \
+             velocities are biased; the residuals do take them (use the log's qd or --velocity difference)"
+        );
+    }
     let mut dynamics = RuntimeDynamics::new(robot.clone());
     let fail = |source| Error::Detect { log: args.log.clone(), source };
     let det = match &elastic {

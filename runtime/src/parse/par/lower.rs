@@ -106,10 +106,8 @@ fn notes(r: &mut Reader, t: &Table, params: &BTreeMap<String, Real>) -> Vec<Warn
             ),
         });
     }
-    let loaded: Vec<String> = (0..t.sizes.n)
-        .filter(|&j| t.inertial.wrenches[j] != Force::zero())
-        .map(|j| (j + 1).to_string())
-        .collect();
+    let loaded: Vec<String> =
+        (0..t.sizes.n).filter(|&j| t.inertial.wrenches[j] != Force::zero()).map(|j| (j + 1).to_string()).collect();
     if !loaded.is_empty() {
         warnings.push(Warning {
             element: "keys FX FY FZ CX CY CZ".into(),
