@@ -6,6 +6,7 @@
 //! round trip, applying it to its robot and refusing other robots.
 
 use nalgebra::DVector;
+use resgen_runtime::algorithms::external_wrench::external_wrench_torque;
 use resgen_runtime::algorithms::{Data, rnea};
 use resgen_runtime::ident::estimate::Method;
 use resgen_runtime::ident::identify::{
@@ -19,7 +20,7 @@ use resgen_runtime::model::Drive;
 use resgen_runtime::parse::{LoadOptions, load};
 use resgen_runtime::rng::SplitMix64;
 use resgen_runtime::sample_models::{TreeOptions, random_tree};
-use resgen_runtime::spatial::{Inertia, Real};
+use resgen_runtime::spatial::{Force, Inertia, Real, Vec3};
 use resgen_runtime::{Dynamics, Robot, RuntimeDynamics};
 
 fn robot(file: &str, locks: &[(&str, f64)]) -> Robot {
@@ -558,4 +559,48 @@ fn model_files_with_bad_fields_are_refused_by_name() {
     assert!(e.to_string().contains("missing field"), "{e}");
     let e = ModelFile::parse("not json", "m.json").unwrap_err();
     assert!(e.to_string().starts_with("m.json: "), "{e}");
+}
+
+/// The Panda with constant external wrenches on links 4 and 7 (a carried load, a tool pressing).
+fn loaded_panda() -> Robot {
+    let mut d = panda().description().clone();
+    for (link, w) in [
+        ("panda_link4", Force::new(Vec3::zeros(), Vec3::new(0.0, 8.0, 0.0))),
+        ("panda_link7", Force::new(Vec3::new(0.0, 0.0, 0.6), Vec3::new(3.0, 0.0, -12.0))),
+    ] {
+        d.links.iter_mut().find(|l| l.name == link).unwrap().external_wrench = w;
+    }
+    d.build().unwrap()
+}
+
+/// Adds the links' wrench torque `τ_e(q)` to every logged torque (the motors hold the wrenches).
+fn with_wrench_torque(mut rows: Rows, truth: &Robot) -> Rows {
+    let mut data = Data::new(truth);
+    for (tau, q) in rows.tau.iter_mut().zip(&rows.q) {
+        let tau_e = external_wrench_torque(truth, &mut data, q).unwrap();
+        tau.iter_mut().zip(tau_e.iter()).for_each(|(t, e)| *t += e);
+    }
+    rows
+}
+
+#[test]
+fn known_external_wrenches_are_not_taken_for_inertia_or_friction() {
+    let nominal = loaded_panda();
+    assert!(nominal.has_external_wrenches());
+    let truth = perturbed(&nominal, 0.2, 7, &PANDA_FV, &PANDA_FS);
+    let want = true_base(&nominal, &truth);
+    let excite = with_wrench_torque(multisine(&truth, 10.0, 2e-3, 0.6, 3), &truth);
+    let runs = with_wrench_torque(constant_velocity_runs(&truth, &[0.2, 0.5, 0.9], 0.8, 3.0, 4e-3), &truth);
+    let one = identify(&nominal, &excite.record(true, true), None, None, &sampled()).unwrap();
+    assert!(relative_error(&one.base_values(), &want) < 1e-6, "one-step with the wrenches known");
+    let options = IdentifyOptions { method: Method::TwoStep, ..sampled() };
+    let two = identify(&nominal, &excite.record(true, true), Some(&runs.record(true, true)), None, &options).unwrap();
+    assert!(relative_error(&two.base_values(), &want) < 1e-6, "two-step with the wrenches known");
+    for (j, f) in two.friction().iter().enumerate() {
+        assert!((f.coulomb - PANDA_FS[j]).abs() < 1e-6 * PANDA_FS[j], "FS{} = {}", j + 1, f.coulomb);
+    }
+    // A model that does not know them takes their torque for inertial parameters.
+    let blind = identify(&panda(), &excite.record(true, true), None, None, &sampled()).unwrap();
+    let error = relative_error(&blind.base_values(), &want);
+    assert!(error > 1e-2, "the wrenches' torque left in the log: error {error:e}");
 }

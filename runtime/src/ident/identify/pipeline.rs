@@ -88,7 +88,8 @@ fn identify_timed(
             let fs = stack_all(robot, &base, record, RecordRole::Friction, options, timing)?;
             let samples = fs.samples.len();
             let time = fs.times.clone();
-            let tau = DMatrix::from_fn(samples, n, |k, j| record.tau[fs.samples[k]][j]);
+            // The logged torques less their known parts (rotor inertias, the links' external wrenches).
+            let tau = DMatrix::from_fn(samples, n, |k, j| fs.torque[k * n + j]);
             // The prior model's base parameters, then the identified ones.
             let mut beta = base.base_values(standard_parameters(robot).as_slice()).map_err(IdentError::from)?;
             let mut previous: Option<Vec<FrictionParameters>> = None;

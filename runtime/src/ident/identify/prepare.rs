@@ -7,6 +7,8 @@ use super::pipeline::check_options;
 use super::record::{Motion, check_record, motion, near_reversal};
 use super::{IdentifyError, IdentifyOptions, JointRecord, RecordProblem, RecordRole, Stack, TorqueTiming};
 use crate::Robot;
+use crate::algorithms::Data;
+use crate::algorithms::external_wrench::external_wrench_torque;
 use crate::ident::IdentError;
 use crate::ident::base::BaseParameters;
 use crate::ident::regressor::{RegressorData, regressor};
@@ -31,6 +33,7 @@ fn stack_samples(
     let mut qd = DMatrix::zeros(samples.len(), n);
     let mut times = Vec::with_capacity(samples.len());
     let mut data = RegressorData::new(robot);
+    let mut wrench_data = robot.has_external_wrenches().then(|| Data::new(robot));
     let (mut qs, mut qds, mut qdds) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     for (s, &k) in samples.iter().enumerate() {
         match timing {
@@ -50,12 +53,18 @@ fn stack_samples(
             }
         }
         let y = regressor(robot, &mut data, &qs, &qds, &qdds).map_err(IdentError::from)?;
+        // The links' known external wrenches hold part of the torque: τ_e is not the links' inertia.
+        let tau_e = match &mut wrench_data {
+            Some(d) => Some(external_wrench_torque(robot, d, &qs).map_err(IdentError::from)?),
+            None => None,
+        };
         for i in 0..n {
             for (a, &c) in independent.iter().enumerate() {
                 w[(s * n + i, a)] = y[(i, c)];
             }
             // The robot file's rotor inertias are known: their torque is not the links'.
-            torque[s * n + i] = record.tau[k][i] - robot.joints()[i].drive.rotor_inertia * qdds[i];
+            let known = robot.joints()[i].drive.rotor_inertia * qdds[i] + tau_e.map_or(0.0, |t| t[i]);
+            torque[s * n + i] = record.tau[k][i] - known;
             qd[(s, i)] = qds[i];
         }
     }

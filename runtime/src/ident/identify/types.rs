@@ -137,7 +137,8 @@ pub struct Stack {
     pub times: Vec<Real>,
     /// `F`, `N_used n × b`, sample-major: `Y_b` at each stacked sample.
     pub regressor: DMatrix<Real>,
-    /// `b`, length `N_used n`: the measured torques, sample-major.
+    /// `b`, length `N_used n`: the measured torques less their known parts (the robot file's rotor
+    /// inertias `IA q̈` and the links' external wrenches `τ_e`), sample-major.
     pub torque: DVector<Real>,
     /// `q̇` at the stacked samples, `N_used × n`.
     pub qd: DMatrix<Real>,
