@@ -276,6 +276,10 @@ pub fn check_generated(json: &str, robot: &Robot, samples: usize, file: &str) ->
                 return Err(not_finite(file, i, what));
             }
         }
+        if let Some(what) = s.get("external_wrench_torque").and_then(|v| first_null("external_wrench_torque".into(), v))
+        {
+            return Err(not_finite(file, i, what));
+        }
         for key in ["fk", "jacobian"] {
             for (frame, m) in s[key].as_object().into_iter().flatten() {
                 if let Some(what) = first_null(format!("{key}[\"{frame}\"]"), m) {
@@ -323,6 +327,7 @@ fn first_non_finite(e: &Evaluation) -> Option<String> {
         .or_else(|| vector("c", &e.c))
         .or_else(|| vector("g", &e.g))
         .or_else(|| vector("tau", &e.tau))
+        .or_else(|| vector("external_wrench_torque", e.external_wrench_torque.as_deref()?))
         .or_else(|| vector("kinetic_energy", &[e.kinetic_energy]).map(|_| "kinetic_energy".to_string()))
         .or_else(|| vector("potential_energy", &[e.potential_energy]).map(|_| "potential_energy".to_string()))
         .or_else(|| e.fk.iter().find_map(|(f, m)| matrix(&format!("fk[\"{f}\"]"), m)))
