@@ -1,7 +1,8 @@
 //! The robot's table as a `.par` file gives it: sizes and structure (`NL NJ NF Type is_floating
 //! is_mobile`), the Khalil–Kleinfinger columns of every frame (`ant sigma mu gamma b alpha d theta
-//! r`) with its joint variable, the inertial and drive columns of every link, and the base keys
-//! (`W0 WP0 V0 VP0 G Z`); then the check that every symbol other than a joint variable has a value.
+//! r`) with its joint variable (a constant in the joint slot fixes the frame), the inertial and
+//! drive columns and the external wrench (`FX … CZ`) of every link, and the base keys (`W0 WP0 V0
+//! VP0 G Z`); then the check that every symbol other than a joint variable has a value.
 //!
 //! Only fixed-base open trees pass: closed loops (`Type = 2`, `NJ > NL`) and floating or mobile
 //! bases are rejected here with an explanation.
@@ -192,10 +193,10 @@ fn antecedents(r: &mut Reader, n: usize) -> Result<Vec<usize>, ModelError> {
 /// A joint slot that holds a constant (a number, or symbols given values by `--param`) fixes the
 /// frame at that value, as SYMORO+ and openSYMORO mean it: their geometric model substitutes the
 /// slot's content for the joint variable (`Robot.get_q` in `pysymoro/robot.py` returns `theta[j]`
-/// or `r[j]` as the joint variable), so a number there is a constant angle or length (and
-/// `Robot.get_angles` lists it among the constant angles). A warning says how to write a moving
-/// joint with an offset instead (`th2 + 0.3`). A slot left out (no `theta` or `r` key) is a
-/// moving joint, as openSYMORO's default table (`theta = th<j>`) has it.
+/// or `r[j]` as the joint variable), so a number there is a constant angle or length (which
+/// `Robot.get_angles`, the list of a frame's non-constant angles, leaves out). A warning says how
+/// to write a moving joint with an offset instead (`th2 + 0.3`). A slot left out (no `theta` or `r`
+/// key) is a moving joint, as openSYMORO's default table (`theta = th<j>`) has it.
 fn joint_slots(r: &mut Reader, sigma: &[i64]) -> Result<Slots, ModelError> {
     let n = sigma.len();
     let theta_e = r.list("theta", n, "NF")?.cloned();
