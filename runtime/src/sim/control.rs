@@ -1,29 +1,24 @@
 //! The controller: PD + gravity compensation or computed torque, evaluated at the control rate on
-//! the controller's (possibly erroneous) model of the robot; both add the joint torque `τ̂_e(q)` of
-//! the links' known external wrenches ([`crate::algorithms::external_wrench`]), as they do `ĝ(q)`.
+//! the controller's (possibly erroneous) model of the robot.
 
 use nalgebra::{DMatrix, DVector};
 
 use super::Controller;
 use super::error::ScenarioError;
-use crate::Robot;
-use crate::algorithms::{Data, external_wrench};
 use crate::dynamics::{Dynamics, RuntimeDynamics};
 use crate::spatial::Real;
 
 /// The controller: its model of the robot and its work buffers.
-pub(super) struct ControlLaw<'s> {
+pub(super) struct ControlLaw<'s, D = RuntimeDynamics> {
     pub(super) law: &'s Controller,
     pub(super) kp: &'s [Real],
     pub(super) kd: &'s [Real],
-    pub(super) model: RuntimeDynamics,
+    pub(super) model: D,
     pub(super) mq: DMatrix<Real>,
     pub(super) buf: DVector<Real>,
-    /// Work buffers of the controller model's external-wrench torque.
-    pub(super) wrench_data: Data,
 }
 
-impl ControlLaw<'_> {
+impl<D: Dynamics> ControlLaw<'_, D> {
     /// The commanded torque at measured `(qm, q̇m)` for the desired `(q_d, q̇_d, q̈_d)` (zero on
     /// unactuated joints).
     ///
@@ -31,7 +26,7 @@ impl ControlLaw<'_> {
     /// [`ScenarioError::Dimension`] only (the sizes are checked before the run).
     pub(super) fn torque(
         &mut self,
-        plant: &Robot,
+        actuated: &[bool],
         qm: &[Real],
         qdm: &[Real],
         desired: &(Vec<Real>, Vec<Real>, Vec<Real>),
@@ -58,15 +53,9 @@ impl ControlLaw<'_> {
                 }
             }
         }
-        // The links' known external wrenches are compensated as gravity is: `+ τ̂_e(q)`.
-        let model = self.model.robot();
-        if model.has_external_wrenches() {
-            let tau_e = external_wrench::external_wrench_torque(model, &mut self.wrench_data, qm)?;
-            tau.iter_mut().zip(tau_e.iter()).for_each(|(t, e)| *t += e);
-        }
-        for (i, j) in plant.joints().iter().enumerate() {
-            if !j.drive.actuated {
-                tau[i] = 0.0;
+        for (t, &a) in tau.iter_mut().zip(actuated) {
+            if !a {
+                *t = 0.0;
             }
         }
         Ok(tau)

@@ -18,6 +18,7 @@
 //! size chosen for the stiffest joint); `trajectory`: sampled references ([`Trajectory`]).
 
 mod check;
+mod closed_loop;
 mod control;
 mod elastic;
 mod error;
@@ -30,14 +31,17 @@ pub use self::check::{
     MAX_DURATION, MAX_STEPS, MIN_CONTROL_DT, SAMPLE_MEMORY, STATE_BOUND, bytes_per_sample, max_samples,
 };
 #[cfg(feature = "io")]
-pub(crate) use self::check::{model_error as check_model_error, values as check_values};
+pub(crate) use self::check::{
+    model_error as check_model_error, values as check_values, values_named as check_values_named,
+};
+pub use self::closed_loop::simulate_closed_loop;
 use self::control::ControlLaw;
 pub use self::elastic::{ElasticMeasurement, ElasticRun, STEP_RATE, simulate_elastic};
 pub use self::error::{InvalidValue, Problem, ScenarioError, Singularity};
 use self::plant::{Plant, diverged, finite};
 pub use self::trajectory::{Trajectory, TrajectoryError};
 use crate::Robot;
-use crate::algorithms::Data;
+use crate::algorithms::{Data, external_wrench};
 use crate::dynamics::RuntimeDynamics;
 use crate::model::RobotBuilder;
 use crate::rng::SplitMix64;
@@ -247,8 +251,9 @@ pub fn simulate(plant: &Robot, controller_model: &Robot, scenario: &Scenario) ->
         model: RuntimeDynamics::new(controller_model.clone()),
         mq: DMatrix::zeros(n, n),
         buf: DVector::zeros(n),
-        wrench_data: Data::new(controller_model),
     };
+    // The controller compensates the links' known external wrenches as it does gravity.
+    let mut wrench_data = controller_model.has_external_wrenches().then(|| Data::new(controller_model));
     let mut p = Plant {
         robot: plant,
         data: Data::new(plant),
@@ -265,7 +270,8 @@ pub fn simulate(plant: &Robot, controller_model: &Robot, scenario: &Scenario) ->
         // Rounded to the nanosecond so that logged times read as written (1.501, not 1.5010000000000001).
         let t = (k as Real * scenario.control_dt * 1e9).round() / 1e9;
         diverged(plant, t, &q, &qd, STATE_BOUND)?;
-        let (sample, applied) = sample(&mut control, &mut p, &mut rng, scenario, t, (&q, &qd))?;
+        let wrenches = wrench_data.as_mut().map(|d| (controller_model, d));
+        let (sample, applied) = sample(&mut control, wrenches, &mut p, &mut rng, scenario, t, (&q, &qd))?;
         out.push(sample);
         if k == steps {
             break;
@@ -276,10 +282,12 @@ pub fn simulate(plant: &Robot, controller_model: &Robot, scenario: &Scenario) ->
 }
 
 /// The sample at time `t` of the true state `(q, q̇)`, and the torque the motors apply until the
-/// next sample: measurement, control on the measurements, faults, contacts, torque noise. Every
-/// value is checked to be finite.
+/// next sample: measurement, control on the measurements (plus `τ̂_e(q)` of `wrenches`, the
+/// controller model's external wrenches, on the actuated joints), faults, contacts, torque noise.
+/// Every value is checked to be finite.
 fn sample(
     control: &mut ControlLaw<'_>,
+    wrenches: Option<(&Robot, &mut Data)>,
     p: &mut Plant<'_>,
     rng: &mut SplitMix64,
     scenario: &Scenario,
@@ -293,7 +301,14 @@ fn sample(
     finite(plant, t, &qm, "measured position q", "sensors.q_noise or encoder_step is too large")?;
     finite(plant, t, &qdm, "measured velocity q̇", "sensors.qd_noise is too large")?;
     // Control (on measurements, with the controller's model).
-    let tau = control.torque(plant, &qm, &qdm, &scenario.reference.at(t, n))?;
+    let actuated: Vec<bool> = plant.joints().iter().map(|j| j.drive.actuated).collect();
+    let mut tau = control.torque(&actuated, &qm, &qdm, &scenario.reference.at(t, n))?;
+    if let Some((model, data)) = wrenches {
+        let tau_e = external_wrench::external_wrench_torque(model, data, &qm)?;
+        for ((t, e), _) in tau.iter_mut().zip(tau_e.iter()).zip(&actuated).filter(|(_, a)| **a) {
+            *t += e;
+        }
+    }
     finite(
         plant,
         t,
