@@ -94,6 +94,7 @@ fn evaluate(model: &mut r::Model, s: &State) -> Result<Evaluation, String> {
         fk,
         jacobian,
         elastic: None,
+        closed_loop: None,
     })
 }
 
@@ -120,6 +121,7 @@ fn run() -> Result<String, String> {
         gravity: r::GRAVITY,
         frames: r::FRAME_NAMES.iter().map(|s| s.to_string()).collect(),
         elastic_model,
+        closed_loop: None,
         samples: out,
     };
     let mut json = serde_json::to_string(&report).map_err(|e| format!("cannot serialize the report: {e}"))?;
