@@ -307,6 +307,12 @@ fn observers_that_know_the_wrenches_raise_no_alarm_and_those_that_do_not_do() {
     assert!(worst < 0.05, "residual {worst} with the wrenches known");
     let blind = detect(&plain, &mut RuntimeDynamics::new(plain.clone()), &log, &options).unwrap();
     assert!(!blind.events.is_empty(), "no alarm without the wrenches");
+    let peak = blind.trace.r.iter().flatten().fold(0.0, |m: Real, v| m.max(v.abs()));
+    let first = blind.events[0].t;
+    println!(
+        "known wrenches: max |r| {worst:.2e} N·m, no event; unknown: max |r| {peak:.2} N·m, {} event(s), first at t = {first} s",
+        blind.events.len()
+    );
     // The blind residual is the wrenches' external torque −τ_e (the observer has converged).
     let k = 700;
     close(&blind.trace.r[k], (-&tau_e).as_slice(), 2e-2, "blind residual");
