@@ -5,11 +5,11 @@
 //! direct geometric model, inertia matrix and inverse dynamic model to a relative `1e-10`.
 //!
 //! openSYMORO numbers frames 1 … NF as the `.par` file does; the runtime names frame `j`'s link
-//! `link<j>` and its joint after the joint variable (`th<j>`, `r<j>`, or `j<j>` when the frame
-//! has a constant θ). openSYMORO's joint rates are those of `θ_j` (`r_j`) itself, so a joint
-//! whose variable enters reversed (`θ_j = −th_j + c`, `dvar_dq = −1`) has its torque, its rates
-//! and its row and column of the mass matrix negated; a fixed frame (`sigma = 2`) has a zero row
-//! and column in openSYMORO's matrix and no joint in the runtime.
+//! `link<j>` and its joint after the joint variable (`th<j>`, `r<j>`). openSYMORO's joint rates
+//! are those of `θ_j` (`r_j`) itself, so a joint whose variable enters reversed (`θ_j = −th_j + c`,
+//! `dvar_dq = −1`) has its torque, its rates and its row and column of the mass matrix negated; a
+//! fixed frame (`sigma = 2`) has a zero row and column in openSYMORO's matrix and no joint in the
+//! runtime.
 
 use nalgebra::DMatrix;
 use resgen_runtime::Robot;

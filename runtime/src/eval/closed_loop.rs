@@ -148,6 +148,7 @@ fn evaluate(
         c,
         g: g.iter().copied().collect(),
         tau: tau.iter().copied().collect(),
+        external_wrench_torque: None,
         kinetic_energy,
         potential_energy,
         fk: fks,

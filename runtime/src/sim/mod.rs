@@ -1,11 +1,12 @@
 //! Simulation of a robot under a discrete-time controller, with contacts, actuator faults, sensor
 //! noise and model error: the test bench of the observers.
 //!
-//! Plant: forward dynamics `q̈ = M(q)⁻¹ (τ_applied + Σ J_cᵀ F − C(q, q̇) q̇ − g(q) − τ_f(q̇))`
-//! (Featherstone RBDA §6.1, via CRBA and RNEA with external forces) integrated with the classical
-//! fourth-order Runge–Kutta method at a fine step. Controller: sampled at the control period and
-//! held (zero-order hold), as in the YuMi study (seed 001): PD + gravity compensation, or computed
-//! torque `τ = M̂(q̈_d + K_p e + K_d ė) + n̂`. Model error: multiplicative factors on mass, CoM and
+//! Plant: forward dynamics `q̈ = M(q)⁻¹ (τ_applied + Σ J_cᵀ F − C(q, q̇) q̇ − g(q) − τ_e(q) − τ_f(q̇))`
+//! (Featherstone RBDA §6.1, via CRBA and RNEA with external forces; `τ_e` the joint torque of the
+//! links' known constant wrenches, [`crate::algorithms::external_wrench`]) integrated with the
+//! classical fourth-order Runge–Kutta method at a fine step. Controller: sampled at the control
+//! period and held (zero-order hold), as in the YuMi study (seed 001): PD + gravity compensation, or
+//! computed torque `τ = M̂(q̈_d + K_p e + K_d ė) + n̂`, both plus `τ̂_e(q)`. Model error: multiplicative factors on mass, CoM and
 //! inertia per link (seed 001, "Uncertain model").
 //!
 //! A run never writes a made-up value: the scenario is checked before it starts (`check`: sizes,
@@ -40,7 +41,7 @@ pub use self::error::{InvalidValue, Problem, ScenarioError, Singularity};
 use self::plant::{Plant, diverged, finite};
 pub use self::trajectory::{Trajectory, TrajectoryError};
 use crate::Robot;
-use crate::algorithms::Data;
+use crate::algorithms::{Data, external_wrench};
 use crate::dynamics::RuntimeDynamics;
 use crate::model::RobotBuilder;
 use crate::rng::SplitMix64;
@@ -220,7 +221,7 @@ pub struct Sample {
     /// Ground truth: true positions.
     pub q_true: Vec<Real>,
     /// Ground truth: external joint torque `Σ J_cᵀ F` of the contacts active at `t` (they act on the
-    /// interval from `t` to the next sample).
+    /// interval from `t` to the next sample); the links' known constant wrenches are not in it.
     pub tau_ext: Vec<Real>,
     /// Ground truth: fault torque `τ_applied − τ_commanded`.
     pub tau_fault: Vec<Real>,
@@ -251,6 +252,8 @@ pub fn simulate(plant: &Robot, controller_model: &Robot, scenario: &Scenario) ->
         mq: DMatrix::zeros(n, n),
         buf: DVector::zeros(n),
     };
+    // The controller compensates the links' known external wrenches as it does gravity.
+    let mut wrench_data = controller_model.has_external_wrenches().then(|| Data::new(controller_model));
     let mut p = Plant {
         robot: plant,
         data: Data::new(plant),
@@ -267,7 +270,8 @@ pub fn simulate(plant: &Robot, controller_model: &Robot, scenario: &Scenario) ->
         // Rounded to the nanosecond so that logged times read as written (1.501, not 1.5010000000000001).
         let t = (k as Real * scenario.control_dt * 1e9).round() / 1e9;
         diverged(plant, t, &q, &qd, STATE_BOUND)?;
-        let (sample, applied) = sample(&mut control, &mut p, &mut rng, scenario, t, (&q, &qd))?;
+        let wrenches = wrench_data.as_mut().map(|d| (controller_model, d));
+        let (sample, applied) = sample(&mut control, wrenches, &mut p, &mut rng, scenario, t, (&q, &qd))?;
         out.push(sample);
         if k == steps {
             break;
@@ -278,10 +282,12 @@ pub fn simulate(plant: &Robot, controller_model: &Robot, scenario: &Scenario) ->
 }
 
 /// The sample at time `t` of the true state `(q, q̇)`, and the torque the motors apply until the
-/// next sample: measurement, control on the measurements, faults, contacts, torque noise. Every
-/// value is checked to be finite.
+/// next sample: measurement, control on the measurements (plus `τ̂_e(q)` of `wrenches`, the
+/// controller model's external wrenches, on the actuated joints), faults, contacts, torque noise.
+/// Every value is checked to be finite.
 fn sample(
     control: &mut ControlLaw<'_>,
+    wrenches: Option<(&Robot, &mut Data)>,
     p: &mut Plant<'_>,
     rng: &mut SplitMix64,
     scenario: &Scenario,
@@ -296,7 +302,13 @@ fn sample(
     finite(plant, t, &qdm, "measured velocity q̇", "sensors.qd_noise is too large")?;
     // Control (on measurements, with the controller's model).
     let actuated: Vec<bool> = plant.joints().iter().map(|j| j.drive.actuated).collect();
-    let tau = control.torque(&actuated, &qm, &qdm, &scenario.reference.at(t, n))?;
+    let mut tau = control.torque(&actuated, &qm, &qdm, &scenario.reference.at(t, n))?;
+    if let Some((model, data)) = wrenches {
+        let tau_e = external_wrench::external_wrench_torque(model, data, &qm)?;
+        for ((t, e), _) in tau.iter_mut().zip(tau_e.iter()).zip(&actuated).filter(|(_, a)| **a) {
+            *t += e;
+        }
+    }
     finite(
         plant,
         t,
