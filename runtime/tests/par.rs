@@ -694,7 +694,11 @@ fn closed_loop_structure_errors_name_the_frame_at_fault() {
                 .replace("theta = {th1,th2,th3,0}", "theta = {th1,th2,0,0}"),
             &["sigma, index 3", "cut joint"][..],
         ),
-        (base.replace("sigma = {0,0,0,2}", "sigma = {0,0,0,0}"), &["sigma, index 4", "must be fixed"]),
+        (
+            base.replace("sigma = {0,0,0,2}", "sigma = {0,0,0,0}")
+                .replace("theta = {th1,th2,th3,0}", "theta = {th1,th2,th3,th4}"),
+            &["sigma, index 4", "must be fixed"],
+        ),
         (base.replace("mu = {1,0,0,0}", "mu = {1,0,1,0}"), &["cut joint \"th3\"", "actuated"]),
         (base.replace("mu = {1,0,0,0}", "mu = {0,0,0,0}"), &["no joint is active"]),
         (base.replace("NF = 4", "NF = 3"), &["key NF", "NF = 2·NJ − NL = 4"]),

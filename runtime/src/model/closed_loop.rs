@@ -136,6 +136,14 @@ impl ClosedLoopRobot {
                 b_x_frame: x_b.compose(&spec.b_x_frame),
             });
         }
+        if let Some(b) = tree.bodies().iter().find(|b| b.external_wrench != crate::spatial::Force::zero()) {
+            return Err(ModelError::invalid(
+                &file,
+                format!("link \"{}\"", b.name),
+                "an external wrench (FX … CZ) on a link of a closed-loop robot: the reduced model does not apply them",
+                "set the link's FX, FY, FZ, CX, CY, CZ to 0 (or model the robot as an open tree)",
+            ));
+        }
         let active: Vec<usize> = (0..tree.dof()).filter(|&i| tree.joints()[i].drive.actuated).collect();
         let passive: Vec<usize> = (0..tree.dof()).filter(|&i| !tree.joints()[i].drive.actuated).collect();
         if active.is_empty() {

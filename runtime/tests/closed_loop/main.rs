@@ -230,3 +230,11 @@ fn a_modified_dh_table_with_a_cut_joint_is_the_par_files_robot() {
         assert!((&ta - &tb).amax() <= 1e-11 * (1.0 + ta.amax()), "τ_a {ta} vs {tb}");
     }
 }
+
+#[test]
+fn external_link_wrenches_on_a_closed_loop_are_refused_not_dropped() {
+    let path = format!("{}/tests/closed_loop/fivebar.par", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap().replace("G = {0,-9.81,0}", "FX = {0,5,0,0}\nG = {0,-9.81,0}");
+    let e = resgen_runtime::parse::par::from_str_closed_loop(&text, "w.par", &[]).unwrap_err().to_string();
+    assert!(e.contains("link \"link2\"") && e.contains("external wrench"), "{e}");
+}

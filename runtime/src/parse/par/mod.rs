@@ -10,9 +10,9 @@
 //!   `T(ant(j) → j) = Rot(z,γ)·Trans(z,b)·Rot(x,α)·Trans(x,d)·Rot(z,θ)·Trans(z,r)`; `sigma` 0 is a
 //!   revolute joint (variable θ), 1 a prismatic one (variable `r`), 2 a fixed frame.
 //! * The joint slot (θ or `r`) holds the joint variable, alone or with a constant offset (`th2`,
-//!   `th2 + pi/2`, `-th3`), or a number (the joint still moves: the number is its offset at
-//!   `q = 0`). Every other symbol is a parameter that needs a value from the user
-//!   (`--param D3=0.45`).
+//!   `th2 + pi/2`, `-th3`), or a constant: then the frame is fixed at that value, as SYMORO+ reads
+//!   it (a warning says to write `th2 + 0.3` for a moving joint with an offset). Every other
+//!   symbol is a parameter that needs a value from the user (`--param D3=0.45`).
 //! * `XX … ZZ` are the inertia tensor about the link frame origin, link axes; `MX MY MZ` the first
 //!   moments `m·c`; `M` the mass. openSYMORO builds the tensor as
 //!   `J = [[XX, XY, XZ], [XY, YY, YZ], [XZ, YZ, ZZ]]` (`put_inert_param` in `pysymoro/robot.py` of
@@ -29,9 +29,13 @@
 //! Closed loops (`Type = 2`, `NJ > NL`): frames `NL+1..=NJ` are the cut joints, `NJ+1..=NF` their
 //! closing frames; the description carries them as [`LoopSpec`](crate::model::closed_loop::LoopSpec)s
 //! and builds with [`RobotBuilder::build_closed_loop`]. Floating or mobile bases and non-zero base
-//! velocities or accelerations are rejected with an explanation. External
-//! wrenches (`FX … CZ`) and the symbol names `QP QDP GAM` are read and ignored. `mu = 0` (passive)
-//! joints stay degrees of freedom and are reported by a [`Warning`](crate::error::Warning).
+//! velocities or accelerations are rejected with an explanation. External wrenches (`FX FY FZ`,
+//! `CX CY CZ`) are the constant wrenches the links exert on their environment, in the link's frame
+//! with the moment about its origin, as openSYMORO's inverse dynamic model takes them (`Fex`,
+//! `Nex`: `put_val` in `pysymoro/robot.py`, `compute_joint_wrench` in `pysymoro/nealgos.py`);
+//! entries that keep a symbol without a value are taken as 0, with a warning. The symbol names
+//! `QP QDP GAM` are read and ignored. In an open tree, `mu = 0` (passive) joints stay degrees of
+//! freedom and are reported by a [`Warning`](crate::error::Warning).
 //!
 //! The file is read in steps, one module each: `lex` (tokens, comments, the robot's name),
 //! `syntax` (statements and lists, values evaluated by `eval`), `read` (entries by key),
