@@ -563,16 +563,7 @@ pub fn read_closed_loop(
     path: impl AsRef<Path>,
     robot: &crate::model::closed_loop::ClosedLoopRobot,
 ) -> Result<ScenarioFile, ScenarioFileError> {
-    let p = path.as_ref();
-    let file = p.display().to_string();
-    let text = crate::input::read_text(p, crate::input::Kind::Scenario)
-        .map_err(|source| ScenarioFileError::Io { file: file.clone(), source })?;
-    let json = p.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
-    let dir = match p.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    parse_for(&text, &file, json, robot.tree(), Some(robot.active()), Some(dir))
+    read_for(path.as_ref(), robot.tree(), Some(robot.active()))
 }
 
 /// [`parse_in`], for the coordinates `active` of a closed-loop robot's tree when given.
@@ -656,7 +647,11 @@ fn parse_for(
 /// # Errors
 /// As [`parse`], or an unreadable file ([`ScenarioFileError::Io`]).
 pub fn read(path: impl AsRef<Path>, robot: &Robot) -> Result<ScenarioFile, ScenarioFileError> {
-    let p = path.as_ref();
+    read_for(path.as_ref(), robot, None)
+}
+
+/// [`read`], for the coordinates `active` of a closed-loop robot's tree when given.
+fn read_for(p: &Path, robot: &Robot, active: Option<&[usize]>) -> Result<ScenarioFile, ScenarioFileError> {
     let file = p.display().to_string();
     let text = crate::input::read_text(p, crate::input::Kind::Scenario)
         .map_err(|source| ScenarioFileError::Io { file: file.clone(), source })?;
@@ -665,5 +660,5 @@ pub fn read(path: impl AsRef<Path>, robot: &Robot) -> Result<ScenarioFile, Scena
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    parse_in(&text, &file, json, robot, Some(dir))
+    parse_for(&text, &file, json, robot, active, Some(dir))
 }

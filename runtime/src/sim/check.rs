@@ -49,9 +49,19 @@ pub(super) fn sizes<'s>(
     controller_model: &Robot,
     scenario: &'s Scenario,
 ) -> Result<(&'s [Real], &'s [Real]), ScenarioError> {
-    let n = plant.dof();
-    if controller_model.dof() != n {
-        return Err(ScenarioError::ControllerModel { model: controller_model.dof(), plant: n });
+    sizes_of(plant.dof(), plant.dof(), controller_model.dof(), scenario)
+}
+
+/// [`sizes`] for a plant of `n` coordinates and `bodies` bodies, and a controller's model of
+/// `model_n` coordinates.
+pub(super) fn sizes_of(
+    n: usize,
+    bodies: usize,
+    model_n: usize,
+    scenario: &Scenario,
+) -> Result<(&[Real], &[Real]), ScenarioError> {
+    if model_n != n {
+        return Err(ScenarioError::ControllerModel { model: model_n, plant: n });
     }
     if scenario.q0.len() != n || scenario.qd0.len() != n {
         return Err(ScenarioError::InitialState { n });
@@ -64,8 +74,8 @@ pub(super) fn sizes<'s>(
     if !reference_fits {
         return Err(ScenarioError::Reference { n });
     }
-    if let Some(c) = scenario.contacts.iter().find(|c| c.body >= n) {
-        return Err(ScenarioError::ContactBody { body: c.body, n });
+    if let Some(c) = scenario.contacts.iter().find(|c| c.body >= bodies) {
+        return Err(ScenarioError::ContactBody { body: c.body, n: bodies });
     }
     if let Some(f) = scenario.faults.iter().find(|f| f.joint >= n) {
         return Err(ScenarioError::FaultJoint { joint: f.joint, n });

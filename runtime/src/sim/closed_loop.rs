@@ -13,7 +13,7 @@ use nalgebra::{DMatrix, DVector};
 use super::control::ControlLaw;
 use super::error::ScenarioError;
 use super::plant::ns;
-use super::{Controller, Reference, STATE_BOUND, Sample, Scenario, apply_faults, measure_positions};
+use super::{STATE_BOUND, Sample, Scenario, apply_faults, measure_positions};
 use crate::Dynamics;
 use crate::dynamics::closed_loop::{self, RuntimeClosedLoop};
 use crate::model::closed_loop::ClosedLoopRobot;
@@ -88,33 +88,10 @@ fn sizes<'s>(
     model: &ClosedLoopRobot,
     scenario: &'s Scenario,
 ) -> Result<(&'s [Real], &'s [Real]), ScenarioError> {
-    let n = plant.dof();
-    if model.dof() != n || model.tree().dof() != plant.tree().dof() {
-        return Err(ScenarioError::ControllerModel { model: model.dof(), plant: n });
+    if model.tree().dof() != plant.tree().dof() {
+        return Err(ScenarioError::ControllerModel { model: model.tree().dof(), plant: plant.tree().dof() });
     }
-    if scenario.q0.len() != n || scenario.qd0.len() != n {
-        return Err(ScenarioError::InitialState { n });
-    }
-    let fits = match &scenario.reference {
-        Reference::Setpoint(q) => q.len() == n,
-        Reference::Sinusoid { offset, amplitude, omega } => [offset, amplitude, omega].iter().all(|v| v.len() == n),
-        Reference::Trajectory(tr) => tr.dof() == n,
-    };
-    if !fits {
-        return Err(ScenarioError::Reference { n });
-    }
-    let bodies = plant.tree().dof();
-    if let Some(c) = scenario.contacts.iter().find(|c| c.body >= bodies) {
-        return Err(ScenarioError::ContactBody { body: c.body, n: bodies });
-    }
-    if let Some(f) = scenario.faults.iter().find(|f| f.joint >= n) {
-        return Err(ScenarioError::FaultJoint { joint: f.joint, n });
-    }
-    let (Controller::PdGravity { kp, kd } | Controller::ComputedTorque { kp, kd }) = &scenario.controller;
-    if kp.len() != n || kd.len() != n {
-        return Err(ScenarioError::Gains { n });
-    }
-    Ok((kp, kd))
+    super::check::sizes_of(plant.dof(), plant.tree().dof(), model.dof(), scenario)
 }
 
 /// A loop-closure failure (reported by the dynamics as a dimension error naming it) at time `t`.
