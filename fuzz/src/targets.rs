@@ -12,14 +12,16 @@
 
 use std::sync::OnceLock;
 
+use resgen_runtime::dynamics::closed_loop;
 use resgen_runtime::eval::{Samples, State, evaluate, report};
 use resgen_runtime::io::calibration;
 use resgen_runtime::io::identified_model::ModelFile;
 use resgen_runtime::io::log::Log;
 use resgen_runtime::io::scenario;
 use resgen_runtime::io::trajectory;
+use resgen_runtime::model::RobotBuilder;
 use resgen_runtime::parse::{dh, par, urdf};
-use resgen_runtime::{Data, ModelError, Robot};
+use resgen_runtime::{Data, Dynamics, ModelError, Robot};
 
 use crate::dictionary;
 
@@ -180,17 +182,50 @@ fn robot_outcome(built: Result<Robot, ModelError>) -> String {
     format!("ok dof {} warnings {}", robot.dof().min(8), warnings.join(" | "))
 }
 
+/// The outcome of a description: an open tree as [`robot_outcome`]; a closed-loop robot built, its
+/// loops solved at the active joints' zero and (when they close) its reduced kinetic energy formed.
+fn description_outcome(description: Result<RobotBuilder, ModelError>) -> String {
+    let d = match description {
+        Ok(d) => d,
+        Err(e) => return signature(&e.to_string()),
+    };
+    if d.loops.is_empty() {
+        return robot_outcome(d.build());
+    }
+    let robot = match d.build_closed_loop() {
+        Ok(r) => r,
+        Err(e) => return signature(&e.to_string()),
+    };
+    let mut solved = "not solved";
+    if robot.tree().dof() <= 64 {
+        let mut dynamics = closed_loop::runtime(&robot);
+        let zero = vec![0.0; robot.dof()];
+        solved = match dynamics.solve(&zero) {
+            Ok(_) => {
+                // The kinetic energy at unit rates needs G, the reduction's velocity map.
+                let ones = vec![1.0; robot.dof()];
+                match dynamics.kinetic_energy(&zero, &ones) {
+                    Ok(_) => "closes",
+                    Err(_) => "singular",
+                }
+            }
+            Err(_) => "does not close",
+        };
+    }
+    format!("ok closed loop dof {} loops {} {solved}", robot.dof().min(8), robot.loops().len().min(4))
+}
+
 fn urdf_target(bytes: &[u8]) -> String {
     robot_outcome(urdf::description_from_str(&text(bytes), "fuzz.urdf").and_then(|b| b.build()))
 }
 
 fn dh_target(bytes: &[u8]) -> String {
-    robot_outcome(dh::description_from_str(&text(bytes), "fuzz.toml").and_then(|b| b.build()))
+    description_outcome(dh::description_from_str(&text(bytes), "fuzz.toml"))
 }
 
 fn par_target(bytes: &[u8]) -> String {
     let params = [("D3".to_string(), 0.45), ("G3".to_string(), -9.81), ("L".to_string(), 0.3)];
-    robot_outcome(par::description_from_str(&text(bytes), "fuzz.par", &params).and_then(|b| b.build()))
+    description_outcome(par::description_from_str(&text(bytes), "fuzz.par", &params))
 }
 
 /// A log is read for the joint counts its header suggests (with and without velocities, and 2);
