@@ -154,6 +154,17 @@ impl ClosedLoopRobot {
                 "set mu = 1 for the actuated joints",
             ));
         }
+        let mut tree = tree;
+        for &j in &passive {
+            let joint = &tree.joints[j];
+            if joint.drive.viscous_friction != 0.0 || joint.drive.coulomb_friction != 0.0 {
+                let message =
+                    "passive joint of a closed loop with friction (FV, FS): the reduced model and the observers \
+                               take friction on the active joints only, so this joint's is left out"
+                        .to_string();
+                tree.warnings.push(crate::error::Warning { element: format!("joint \"{}\"", joint.name), message });
+            }
+        }
         let guess = vec![0.0; passive.len() + loops.len()];
         let robot = ClosedLoopRobot { tree, loops, active, passive, guess };
         if let Some(&j) = robot.passive.iter().find(|&&j| robot.loops_of_body(j).is_empty()) {

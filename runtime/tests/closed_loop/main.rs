@@ -238,3 +238,13 @@ fn external_link_wrenches_on_a_closed_loop_are_refused_not_dropped() {
     let e = resgen_runtime::parse::par::from_str_closed_loop(&text, "w.par", &[]).unwrap_err().to_string();
     assert!(e.contains("link \"link2\"") && e.contains("external wrench"), "{e}");
 }
+
+#[test]
+fn friction_on_a_passive_joint_is_named_in_a_warning() {
+    let path = format!("{}/tests/closed_loop/fivebar.par", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap().replace("FV = {0.1,0,0.1,0}", "FV = {0.1,0.2,0.1,0}");
+    let r = resgen_runtime::parse::par::from_str_closed_loop(&text, "f.par", &[]).unwrap();
+    let w: Vec<String> = r.tree().warnings().iter().map(|w| w.to_string()).collect();
+    assert!(w.iter().any(|w| w.contains("joint \"th2\"") && w.contains("left out")), "{w:?}");
+    assert!(!w.iter().any(|w| w.contains("joint \"th4\"")), "{w:?}");
+}
