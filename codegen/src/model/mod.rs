@@ -26,7 +26,8 @@
 //! [`regressor`] derives, on a graph of its own, the identification regressors `Y`, `Y_p`, `Y_β`
 //! (the same Lagrangian, linear in the standard parameters); [`elastic`] the elastic-joint model;
 //! [`closed_loop`] the loop-closure kinematics of a closed-loop robot (closure error, constraint
-//! Jacobian and bias).
+//! Jacobian and bias); [`lagrangian`] the same steps 3–5 for a system given by its energies
+//! (a Lagrangian model file).
 
 mod christoffel;
 pub mod closed_loop;
@@ -34,6 +35,7 @@ pub mod elastic;
 mod energy;
 mod kinematics;
 mod lagrange;
+pub mod lagrangian;
 mod mass;
 pub mod regressor;
 pub mod sym;

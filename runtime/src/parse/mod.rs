@@ -15,6 +15,8 @@ mod common;
 pub mod dh;
 #[cfg(feature = "elastic")]
 pub mod elastic;
+#[cfg(feature = "lagrangian")]
+pub mod lagrangian;
 #[cfg(feature = "par")]
 pub mod par;
 #[cfg(feature = "urdf")]
