@@ -58,6 +58,9 @@ pub enum Backend {
 /// # Errors
 /// As [`read_samples`], [`runtime_json`] and the on-demand build ([`crate::ondemand::build`]).
 pub fn run(args: &EvalArgs) -> Result<(), Error> {
+    if super::lagrangian::is_lagrangian(&args.robot.robot) {
+        return print_stdout(&super::lagrangian::eval_json(args)?);
+    }
     if args.robot.is_closed_loop()? {
         return print_stdout(&closed_loop_json(args)?);
     }

@@ -8,4 +8,5 @@ pub mod excite;
 pub mod generate;
 pub mod identify;
 pub mod info;
+pub mod lagrangian;
 pub mod simulate;

@@ -47,6 +47,14 @@ pub enum Error {
     /// The code generator failed, or a generated file could not be written.
     #[error(transparent)]
     Codegen(#[from] CodegenError),
+    /// A Lagrangian model file is malformed (the message names the file, the key and, for an
+    /// expression, the column; fix the file).
+    #[error(transparent)]
+    Lagrangian(#[from] resgen_runtime::parse::lagrangian::LagrangianError),
+    /// A Lagrangian model's dynamics cannot be derived: an expression form the derivation does not
+    /// support, or a kinetic energy that is not quadratic in the velocities.
+    #[error(transparent)]
+    LagrangianDerive(#[from] resgen_codegen::model::lagrangian::LagrangianDeriveError),
     /// A log cannot be read, or does not follow `t,q1..qn[,qd1..qdn],tau1..taun` for the robot.
     #[error(transparent)]
     Log(#[from] LogError),
@@ -667,6 +675,16 @@ pub enum Error {
     /// An option that closed-loop robots do not support.
     #[error("resgen {command} {option}: {why}")]
     ClosedLoopUnsupported {
+        /// The subcommand.
+        command: &'static str,
+        /// The option.
+        option: &'static str,
+        /// Why, and what to do instead.
+        why: &'static str,
+    },
+    /// An option that Lagrangian models do not support.
+    #[error("resgen {command} {option}: {why}")]
+    LagrangianUnsupported {
         /// The subcommand.
         command: &'static str,
         /// The option.

@@ -28,6 +28,12 @@ use crate::model::RobotBuilder;
 use crate::spatial::Real;
 use crate::{ModelError, Robot};
 
+/// Whether a `.toml` text is a Lagrangian model (`kind = "lagrangian"`) rather than a DH table.
+#[cfg(feature = "dh")]
+fn lagrangian_kind(text: &str) -> bool {
+    text.parse::<toml::Table>().is_ok_and(|t| t.get("kind").and_then(toml::Value::as_str) == Some("lagrangian"))
+}
+
 /// Options applied while loading a robot file.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LoadOptions {
@@ -180,7 +186,17 @@ impl Format {
             #[cfg(feature = "urdf")]
             Format::Urdf => urdf::description_from_str(text, file),
             #[cfg(feature = "dh")]
-            Format::Dh => dh::description_from_str(text, file),
+            Format::Dh => {
+                if text.contains("kind") && lagrangian_kind(text) {
+                    return Err(ModelError::invalid(
+                        file,
+                        "kind",
+                        "a Lagrangian model file (kind = \"lagrangian\"), not a robot description (URDF, DH table, .par)",
+                        "evaluate it with `resgen eval`; the other commands read robot descriptions",
+                    ));
+                }
+                dh::description_from_str(text, file)
+            }
             #[cfg(feature = "par")]
             Format::Par => par::description_from_str(text, file, params),
             #[allow(unreachable_patterns)]
