@@ -101,11 +101,17 @@ fn symbolic_quantities_match_the_runtime() {
 }
 
 /// ARCHITECTURE.md principle 1: the symbolic derivation reads only the runtime's model types (the robot,
-/// its joints, spatial constants), never its numeric algorithms, so that agreement with them in
+/// its joints, spatial constants, a Lagrangian model's parsed energies), never its numeric algorithms, so that agreement with them in
 /// the test above is evidence, not a tautology.
 #[test]
 fn the_derivation_never_calls_the_numeric_algorithms() {
-    const ALLOWED: [&str; 3] = ["resgen_runtime::Robot", "resgen_runtime::model::", "resgen_runtime::spatial::"];
+    // A Lagrangian model file's parsed energies are its model types.
+    const ALLOWED: [&str; 4] = [
+        "resgen_runtime::Robot",
+        "resgen_runtime::model::",
+        "resgen_runtime::spatial::",
+        "resgen_runtime::parse::lagrangian",
+    ];
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/src/model");
     let mut files = 0;
     for entry in std::fs::read_dir(dir).expect("src/model") {

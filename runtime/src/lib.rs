@@ -33,6 +33,7 @@
 //! | `urdf` | `parse::urdf` | urdf-rs, roxmltree |
 //! | `dh` | `parse::dh` | toml, serde |
 //! | `par` | `parse::par` | none |
+//! | `lagrangian` | `parse::lagrangian` (Lagrangian model files) | toml |
 //! | `io` | `io`, `eval`, `detect` | serde, serde_json, toml |
 //! | `full` | all of the above | all of the above |
 //!

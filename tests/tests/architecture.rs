@@ -2,7 +2,8 @@
 //!
 //! 1. the runtime never depends on the code generator;
 //! 2. the expression graph and its passes know no robots (nothing of `resgen_runtime`);
-//! 3. the symbolic derivation never calls the numeric algorithms (it reads the model only);
+//! 3. the symbolic derivation never calls the numeric algorithms (it reads the model only, or a
+//!    Lagrangian model file's parsed energies);
 //! 4. the model, the spatial algebra, the algorithms and the dynamics interface know no file
 //!    format (no parser, no I/O, no serde);
 //! 5. observers and the simulator take dynamics and samples, never files (no `std::fs`, paths,
@@ -98,8 +99,14 @@ fn the_symbolic_derivation_never_calls_the_numeric_algorithms() {
         &["codegen/src/model", "codegen/src/ir", "codegen/src/passes"],
         &["RuntimeDynamics", "algorithms::", "dynamics::"],
     );
-    // Of the runtime, the derivation may name the model and the spatial algebra, nothing else.
-    let allowed = ["resgen_runtime::Robot", "resgen_runtime::model::", "resgen_runtime::spatial::"];
+    // Of the runtime, the derivation may name the model, the spatial algebra and a Lagrangian
+    // model file's parsed energies (the model of a system given by its Lagrangian), nothing else.
+    let allowed = [
+        "resgen_runtime::Robot",
+        "resgen_runtime::model::",
+        "resgen_runtime::spatial::",
+        "resgen_runtime::parse::lagrangian::",
+    ];
     let mut hits = Vec::new();
     for file in sources("codegen/src/model") {
         for (line, c) in code(&file) {

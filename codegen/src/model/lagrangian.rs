@@ -17,7 +17,6 @@
 //! else is a [`LagrangianDeriveError::Unsupported`] naming the key and the column.
 
 use resgen_runtime::parse::lagrangian::{BinOp, Expr, ExprKind, Func, LagrangianModel};
-use resgen_runtime::rng::SplitMix64;
 use resgen_runtime::spatial::Real;
 
 use super::{christoffel, energy, lagrange};
@@ -433,12 +432,18 @@ fn check_quadratic(
         text: model.kinetic_text.clone(),
         message,
     };
-    let mut rng = SplitMix64::new(0x1a9_2a46);
+    // Test states from the additive recurrence `{k φ}` (φ the golden ratio's conjugate), a
+    // low-discrepancy sequence spread over [−2, 2) in every coordinate and velocity.
+    let mut x: Real = 0.0;
+    let mut next = || {
+        x = (x + 0.618_033_988_749_895).fract();
+        4.0 * x - 2.0
+    };
     let states: Vec<Vec<Real>> = (0..QUADRATIC_CHECKS)
         .map(|_| {
             let mut inputs = vec![0.0; g.var_count()];
             for v in q.iter().chain(qd) {
-                inputs[v.0 as usize] = rng.uniform(-2.0, 2.0);
+                inputs[v.0 as usize] = next();
             }
             inputs
         })
