@@ -361,3 +361,22 @@ fn kinetic_energy_must_be_quadratic_in_the_velocities() {
         assert!(msg.contains(expected), "expected {expected:?} in {msg}");
     }
 }
+
+/// Expressions as deep as the grammar allows are lowered and derived (no stack exhaustion on a
+/// test thread's stack), and give the right values.
+#[test]
+fn deepest_expressions_are_derived() {
+    let kinetic = format!("0.5*x_dot^2*({})", vec!["m"; 990].join(" + "));
+    let potential = vec!["theta"; 995].join(" + ");
+    let d = derive_lagrangian(&model(&format!(
+        "kind = \"lagrangian\"\nname = \"t\"\ncoordinates = [\"x\", \"theta\"]\n[parameters]\nm = 2.0\n[energy]\nkinetic = {kinetic:?}\npotential = {potential:?}\n"
+    )));
+    let d = match d {
+        Ok(d) => d,
+        Err(e) => panic!("{e}"),
+    };
+    let v = d.evaluate(&[0.1, 0.2], &[0.3, 0.4], &[0.5, 0.6]);
+    assert!((v.M[0][0] - 1980.0).abs() <= 1e-9, "{:?}", v.M);
+    assert!((v.g[1] - 995.0).abs() <= 1e-9 && v.g[0] == 0.0, "{:?}", v.g);
+    assert!((v.tau[0] - 1980.0 * 0.5).abs() <= 1e-9);
+}

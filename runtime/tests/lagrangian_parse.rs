@@ -110,6 +110,16 @@ fn expression_errors_name_the_key_and_column() {
     assert!(expr_error("1e999").0.contains("too large"));
     let deep = format!("{}x{}", "(".repeat(300), ")".repeat(300));
     assert!(expr_error(&deep).0.contains("nests deeper"));
+    // A long chain is deep too: refused beyond the limit, accepted (and evaluated) when grouped.
+    let chain = vec!["x"; 1500].join(" + ");
+    assert!(expr_error(&chain).0.contains("more than 1000 operations deep"));
+    let grouped = format!(
+        "({}) + ({}) + ({})",
+        vec!["x"; 500].join(" + "),
+        vec!["x"; 500].join(" + "),
+        vec!["x"; 500].join(" + ")
+    );
+    assert!((value(&grouped) - 1500.0 * 0.7).abs() <= 1e-9);
     // Columns count characters, not bytes.
     let (msg, col) = expr_error("m*θ");
     assert_eq!(col, 3, "{msg}");
@@ -177,4 +187,74 @@ fn file_errors_name_the_key() {
     }
     assert!(!declares_lagrangian("[[joint]]\na = 0.0\n"));
     assert!(!declares_lagrangian("not toml ="));
+}
+
+mod properties {
+    use proptest::prelude::*;
+    use resgen_runtime::parse::lagrangian::expr::{Names, parse};
+
+    const COORDS: [&str; 2] = ["x", "theta"];
+
+    /// A random expression as (fully parenthesized text, its value at x = 0.7, θ = −1.3,
+    /// ẋ = 0.4, θ̇ = 2.1, k = 1.5), computed by Rust's own arithmetic.
+    fn expression() -> impl Strategy<Value = (String, f64)> {
+        let leaf = prop_oneof![
+            (0u32..100).prop_map(|n| (format!("{}", f64::from(n) / 8.0), f64::from(n) / 8.0)),
+            Just(("x".to_string(), 0.7)),
+            Just(("theta".to_string(), -1.3)),
+            Just(("x_dot".to_string(), 0.4)),
+            Just(("theta_dot".to_string(), 2.1)),
+            Just(("k".to_string(), 1.5)),
+        ];
+        leaf.prop_recursive(5, 40, 2, |inner| {
+            prop_oneof![
+                (inner.clone(), inner.clone(), 0usize..4).prop_map(|((a, va), (b, vb), op)| {
+                    let (sym, v) = match op {
+                        0 => ("+", va + vb),
+                        1 => ("-", va - vb),
+                        2 => ("*", va * vb),
+                        _ => ("/", va / vb),
+                    };
+                    (format!("({a}) {sym} ({b})"), v)
+                }),
+                inner.clone().prop_map(|(a, v)| (format!("-({a})"), -v)),
+                inner.clone().prop_map(|(a, v)| (format!("({a})^2"), v * v)),
+                (inner, 0usize..3).prop_map(|((a, v), f)| match f {
+                    0 => (format!("sin({a})"), v.sin()),
+                    1 => (format!("cos({a})"), v.cos()),
+                    _ => (format!("exp(({a})/100)"), (v / 100.0).exp()),
+                }),
+            ]
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(500))]
+
+        /// Printed expressions parse back to their value.
+        #[test]
+        fn printed_expressions_parse_to_their_value((text, value) in expression()) {
+            let coords: Vec<String> = COORDS.iter().map(|s| s.to_string()).collect();
+            let params = vec!["k".to_string()];
+            let e = parse(&text, Names { parameters: &params, coordinates: &coords }).unwrap();
+            let got = e.eval(&[1.5], &[0.7, -1.3], &[0.4, 2.1]);
+            prop_assert!(
+                (got - value).abs() <= 1e-12 * value.abs().max(1.0) || (got.is_nan() && value.is_nan()) || got == value,
+                "{text}: {got} vs {value}"
+            );
+        }
+
+        /// Arbitrary text never panics the parser, and an error's column lies within the text
+        /// (or just after it, for a missing operand at the end).
+        #[test]
+        fn arbitrary_text_gives_a_column_within_the_text(text in "[-+*/^() .0-9a-z_θ$]{0,40}") {
+            let coords: Vec<String> = COORDS.iter().map(|s| s.to_string()).collect();
+            let params = vec!["k".to_string()];
+            if let Err(e) = parse(&text, Names { parameters: &params, coordinates: &coords }) {
+                let len = text.chars().count();
+                prop_assert!(e.column >= 1 && e.column <= len.max(1) + 1, "{text:?}: column {}", e.column);
+                prop_assert!(!e.message.is_empty());
+            }
+        }
+    }
 }

@@ -111,9 +111,21 @@ pub struct Expr {
     /// 1-based column (in characters) of the node's first character (of the operator for a
     /// binary node).
     pub column: usize,
+    /// Height of the tree (1 for a leaf), at most [`MAX_TREE_DEPTH`].
+    pub depth: usize,
 }
 
 impl Expr {
+    /// A node over its children (its [`Expr::depth`] computed from theirs).
+    fn new(kind: ExprKind, column: usize) -> Expr {
+        let depth = 1 + match &kind {
+            ExprKind::Neg(a) | ExprKind::Call(_, a) => a.depth,
+            ExprKind::Binary(_, a, b) => a.depth.max(b.depth),
+            _ => 0,
+        };
+        Expr { kind, column, depth }
+    }
+
     /// Value of the expression for parameter values `params`, coordinates `q` and velocities `qd`
     /// (indexed as the model's lists; an index out of range reads NaN).
     pub fn eval(&self, params: &[Real], q: &[Real], qd: &[Real]) -> Real {
@@ -318,7 +330,23 @@ struct Parser<'a> {
 /// Nesting depth beyond which an expression is refused (the parser and evaluators recurse).
 pub const MAX_DEPTH: usize = 200;
 
+/// Height beyond which an expression tree is refused (its consumers recurse over it; a chain
+/// `a + b + c + …` is as deep as it has terms).
+pub const MAX_TREE_DEPTH: usize = 1000;
+
 impl Parser<'_> {
+    fn checked(&self, e: Expr) -> Result<Expr, SyntaxError> {
+        if e.depth > MAX_TREE_DEPTH {
+            return err(
+                e.column,
+                format!(
+                    "the expression is more than {MAX_TREE_DEPTH} operations deep (a sum of n terms is n deep): group terms in parentheses, e.g. (a + b + …) + (c + d + …)"
+                ),
+            );
+        }
+        Ok(e)
+    }
+
     fn peek(&self) -> Option<&(Tok, usize)> {
         self.toks.get(self.pos)
     }
@@ -348,7 +376,7 @@ impl Parser<'_> {
             self.pos += 1;
             let b = self.product(depth)?;
             let op = if c == '+' { BinOp::Add } else { BinOp::Sub };
-            a = Expr { kind: ExprKind::Binary(op, Box::new(a), Box::new(b)), column: col };
+            a = self.checked(Expr::new(ExprKind::Binary(op, Box::new(a), Box::new(b)), col))?;
         }
         Ok(a)
     }
@@ -359,7 +387,7 @@ impl Parser<'_> {
             self.pos += 1;
             let b = self.unary(depth)?;
             let op = if c == '*' { BinOp::Mul } else { BinOp::Div };
-            a = Expr { kind: ExprKind::Binary(op, Box::new(a), Box::new(b)), column: col };
+            a = self.checked(Expr::new(ExprKind::Binary(op, Box::new(a), Box::new(b)), col))?;
         }
         Ok(a)
     }
@@ -373,7 +401,7 @@ impl Parser<'_> {
             Some((Tok::Op('-'), col)) => {
                 self.pos += 1;
                 let a = self.unary(depth + 1)?;
-                Ok(Expr { kind: ExprKind::Neg(Box::new(a)), column: col })
+                self.checked(Expr::new(ExprKind::Neg(Box::new(a)), col))
             }
             Some((Tok::Op('+'), _)) => {
                 self.pos += 1;
@@ -384,7 +412,7 @@ impl Parser<'_> {
                 if let Some((Tok::Pow, col)) = self.peek().cloned() {
                     self.pos += 1;
                     let e = self.unary(depth + 1)?;
-                    return Ok(Expr { kind: ExprKind::Binary(BinOp::Pow, Box::new(base), Box::new(e)), column: col });
+                    return self.checked(Expr::new(ExprKind::Binary(BinOp::Pow, Box::new(base), Box::new(e)), col));
                 }
                 Ok(base)
             }
@@ -412,7 +440,7 @@ impl Parser<'_> {
         match tok {
             Tok::Num(x) => {
                 self.pos += 1;
-                Ok(Expr { kind: ExprKind::Number(x), column: col })
+                Ok(Expr::new(ExprKind::Number(x), col))
             }
             Tok::Open => {
                 self.pos += 1;
@@ -430,13 +458,13 @@ impl Parser<'_> {
                     };
                     self.pos += 1;
                     let arg = self.parenthesized(depth, open_col)?;
-                    return Ok(Expr { kind: ExprKind::Call(f, Box::new(arg)), column: col });
+                    return self.checked(Expr::new(ExprKind::Call(f, Box::new(arg)), col));
                 }
                 match self.names.resolve(&name) {
                     Some(_) if called => {
                         err(col, format!("`{name}` is not a function: write the product with `*`, `{name}*(…)`"))
                     }
-                    Some(kind) => Ok(Expr { kind, column: col }),
+                    Some(kind) => Ok(Expr::new(kind, col)),
                     None if called => {
                         err(col, format!("unknown function `{name}`; the functions are {}", Func::NAMES.join(", ")))
                     }
