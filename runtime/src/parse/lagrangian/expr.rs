@@ -159,7 +159,7 @@ impl Expr {
         }
     }
 
-    /// Whether any velocity occurs in the expression; `Some(column)` of the first one.
+    /// The first velocity in the expression, as `(coordinate index, column)`; `None` when there is none.
     pub fn first_velocity(&self) -> Option<(usize, usize)> {
         match &self.kind {
             ExprKind::Velocity(i) => Some((*i, self.column)),
