@@ -171,6 +171,14 @@ fn golden_coordinate_named_twice_and_non_finite_parameter() {
 }
 
 #[test]
+fn golden_toml_error_of_a_model() {
+    let text = cart_pole_with("M = 1.0", "M = ");
+    let (code, err) = eval_message(&text, SAMPLES, &[]);
+    assert_eq!(code, Some(1));
+    assert!(err.starts_with("error: model.toml: not valid TOML: "), "{err}");
+}
+
+#[test]
 fn golden_not_quadratic() {
     let text = cart_pole_with("0.5*(M + m)*x_dot^2", "0.5*(M + m)*x_dot^2 + M*x_dot");
     let (code, err) = eval_message(&text, SAMPLES, &[]);

@@ -264,7 +264,7 @@ fn cart_pole_matches_its_closed_form() {
 /// `Ṁ − 2S` is skew-symmetric, with `Ṁ` by central differences of `M` along `q̇`.
 #[test]
 fn mdot_minus_2s_is_skew() {
-    for text in [ARM_3R, CART_POLE] {
+    for text in [ARM_2R, ARM_3R, CART_POLE] {
         let d = derive_lagrangian(&model(text)).unwrap();
         let n = d.n;
         let mut rng = SplitMix64::new(14);

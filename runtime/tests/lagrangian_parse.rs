@@ -187,6 +187,9 @@ fn file_errors_name_the_key() {
     }
     assert!(!declares_lagrangian("[[joint]]\na = 0.0\n"));
     assert!(!declares_lagrangian("not toml ="));
+    // A model with a TOML error is still recognized, so that its reader reports the error.
+    assert!(declares_lagrangian("kind = \"lagrangian\"  # a model\nname = \n"));
+    assert!(!declares_lagrangian("[energy]\nkind = \"lagrangian\"\nname = \n"));
 }
 
 mod properties {

@@ -130,9 +130,22 @@ pub fn is_identifier(name: &str) -> bool {
 }
 
 /// Whether a TOML text declares `kind = "lagrangian"` (a top-level key; how the CLI tells a
-/// Lagrangian model from a DH table, both `.toml`). A text that is not TOML is not one.
+/// Lagrangian model from a DH table, both `.toml`). A text that is not valid TOML is one when a
+/// line before the first table header reads `kind = "lagrangian"`, so that its TOML error is
+/// reported by this reader.
 pub fn declares_lagrangian(text: &str) -> bool {
-    text.parse::<toml::Table>().is_ok_and(|t| t.get("kind").and_then(toml::Value::as_str) == Some(KIND))
+    match text.parse::<toml::Table>() {
+        Ok(t) => t.get("kind").and_then(toml::Value::as_str) == Some(KIND),
+        Err(_) => {
+            text.lines().map(|l| l.split('#').next().unwrap_or("").trim()).take_while(|l| !l.starts_with('[')).any(
+                |l| {
+                    l.split_once('=').is_some_and(|(k, v)| {
+                        k.trim() == "kind" && v.trim().trim_matches(|c| c == '"' || c == '\'') == KIND
+                    })
+                },
+            )
+        }
+    }
 }
 
 /// Reads and checks a model file (see [`from_str`]).
