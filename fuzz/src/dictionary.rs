@@ -157,6 +157,35 @@ pub const DH: &[&str] = &[
     "1979-05-27T07:32:00Z",
 ];
 
+/// Lagrangian model files.
+pub const LAGRANGIAN: &[&str] = &[
+    "kind = \"lagrangian\"\n",
+    "name = \"m\"\n",
+    "coordinates = [\"x\", \"theta\"]\n",
+    "[parameters]\n",
+    "[energy]\n",
+    "kinetic = \"",
+    "potential = \"",
+    "x_dot",
+    "theta_dot",
+    "sin(",
+    "cos(",
+    "sqrt(",
+    "tan(",
+    "exp(",
+    "^",
+    "**",
+    "(",
+    ")",
+    "*",
+    "/",
+    "-",
+    "+",
+    "1e308",
+    "nan",
+    "inf",
+];
+
 /// openSYMORO `.par` files.
 pub const PAR: &[&str] = &[
     "NL = 2\n",

@@ -42,6 +42,12 @@ pub const TARGETS: &[Target] = &[
     Target { name: "urdf", what: "URDF robot files", run: urdf_target, dictionary: dictionary::URDF },
     Target { name: "dh", what: "DH/MDH TOML tables", run: dh_target, dictionary: dictionary::DH },
     Target { name: "par", what: "openSYMORO .par files", run: par_target, dictionary: dictionary::PAR },
+    Target {
+        name: "lagrangian",
+        what: "Lagrangian model files (TOML)",
+        run: lagrangian_target,
+        dictionary: dictionary::LAGRANGIAN,
+    },
     Target { name: "log", what: "joint logs (CSV)", run: log_target, dictionary: dictionary::LOG },
     Target {
         name: "trajectory",
@@ -226,6 +232,29 @@ fn dh_target(bytes: &[u8]) -> String {
 fn par_target(bytes: &[u8]) -> String {
     let params = [("D3".to_string(), 0.45), ("G3".to_string(), -9.81), ("L".to_string(), 0.3)];
     description_outcome(par::description_from_str(&text(bytes), "fuzz.par", &params))
+}
+
+/// A Lagrangian model: an accepted one has a potential without velocities and energies that
+/// evaluate at a state; an expression error's column lies within its text (or just after it).
+fn lagrangian_target(bytes: &[u8]) -> String {
+    use resgen_runtime::parse::lagrangian::{self, LagrangianError};
+    match lagrangian::from_str(&text(bytes), "fuzz.toml") {
+        Ok(model) => {
+            assert!(model.potential.first_velocity().is_none(), "an accepted potential has no velocity");
+            let n = model.dof();
+            let (q, qd) = (vec![0.3; n], vec![-0.7; n]);
+            let params = model.parameter_values();
+            let t = model.kinetic.eval(&params, &q, &qd);
+            let u = model.potential.eval(&params, &q, &qd);
+            format!("ok dof {} finite {}", n.min(8), t.is_finite() && u.is_finite())
+        }
+        Err(e) => {
+            if let LagrangianError::Expression { text, column, .. } = &e {
+                assert!(*column >= 1 && *column <= text.chars().count().max(1) + 1, "column {column} of {text:?}");
+            }
+            signature(&e.to_string())
+        }
+    }
 }
 
 /// A log is read for the joint counts its header suggests (with and without velocities, and 2);
