@@ -261,3 +261,62 @@ mod properties {
         }
     }
 }
+
+const TABLES: &str = r#"
+[stiffness]
+matrix = [[0.0, 0.0], [0.0, 12.5]]
+[damping]
+matrix = [[0.1, 0], [0, 0.2]]
+[input]
+names = ["force"]
+matrix = [[1.0], [0.0]]
+[outputs]
+tip_x = "x + l*sin(theta)"
+angle = "theta"
+[flexible_link]
+anything = "a record, not read"
+"#;
+
+#[test]
+fn stiffness_damping_input_and_outputs_are_read() {
+    let model = from_str(&format!("{CART_POLE}{TABLES}"), "m.toml").unwrap();
+    assert_eq!(model.stiffness, Some(vec![vec![0.0, 0.0], vec![0.0, 12.5]]));
+    assert_eq!(model.damping, Some(vec![vec![0.1, 0.0], vec![0.0, 0.2]]));
+    let input = model.input.as_ref().unwrap();
+    assert_eq!((input.names.clone(), input.matrix.clone()), (vec!["force".to_string()], vec![vec![1.0], vec![0.0]]));
+    let names: Vec<&str> = model.outputs.iter().map(|o| o.name.as_str()).collect();
+    assert_eq!(names, ["angle", "tip_x"]);
+    let tip = &model.outputs[1];
+    let (x, th) = (0.3f64, -0.8f64);
+    assert!((tip.expr.eval(&model.parameter_values(), &[x, th], &[]) - (x + 0.5 * th.sin())).abs() <= 1e-15);
+    let bare = from_str(CART_POLE, "m.toml").unwrap();
+    assert!(bare.stiffness.is_none() && bare.damping.is_none() && bare.input.is_none() && bare.outputs.is_empty());
+}
+
+#[test]
+fn table_errors_name_the_key() {
+    let cases = [
+        ("matrix = [[0.0, 0.0], [0.0, 12.5]]", "matrix = [[0.0, 0.0]]", "m.toml: stiffness.matrix: has 1 rows"),
+        ("matrix = [[0.0, 0.0], [0.0, 12.5]]", "matrix = [[0.0, 0.0], [0.0]]", "stiffness.matrix[2]: has 1 values"),
+        (
+            "matrix = [[0.1, 0], [0, 0.2]]",
+            "matrix = [[0.1, 0], [0, nan]]",
+            "damping.matrix[2][2]: NaN is not a finite number",
+        ),
+        ("matrix = [[0.1, 0], [0, 0.2]]", "matrx = [[0.1, 0], [0, 0.2]]", "damping.matrx: unknown key"),
+        ("names = [\"force\"]", "names = [\"force\", \"force\"]", "input.names[2]: input \"force\" is named twice"),
+        ("matrix = [[1.0], [0.0]]", "matrix = [[1.0, 2.0], [0.0, 1.0]]", "input.matrix[1]: has 2 values: a row has 1"),
+        (
+            "angle = \"theta\"",
+            "angle = \"theta_dot\"",
+            "outputs.angle, column 1: an output is a function of the coordinates",
+        ),
+        ("angle = \"theta\"", "angle = \"thta\"", "outputs.angle, column 1: unknown name `thta`"),
+        ("angle = \"theta\"", "angle = 3", "outputs.angle: must be an expression in a string"),
+    ];
+    for (from, to, expected) in cases {
+        let text = format!("{CART_POLE}{}", TABLES.replacen(from, to, 1));
+        let msg = from_str(&text, "m.toml").unwrap_err().to_string();
+        assert!(msg.contains(expected), "expected {expected:?} in {msg:?}");
+    }
+}

@@ -32,7 +32,38 @@ use crate::spatial::Real;
 pub const KIND: &str = "lagrangian";
 
 /// The top-level keys of a model file.
-pub const TOP_KEYS: [&str; 5] = ["kind", "name", "coordinates", "parameters", "energy"];
+pub const TOP_KEYS: [&str; 10] = [
+    "kind",
+    "name",
+    "coordinates",
+    "parameters",
+    "energy",
+    "stiffness",
+    "damping",
+    "input",
+    "outputs",
+    "flexible_link",
+];
+
+/// The input matrix `G` of a model: the generalized force of the inputs `u` is `G u`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Input {
+    /// Names of the inputs, in the order of `u`.
+    pub names: Vec<String>,
+    /// `G`, `n × names.len()`, rows in coordinate order.
+    pub matrix: Vec<Vec<Real>>,
+}
+
+/// A measured output `y = h(q)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Output {
+    /// The output's name (its key in `[outputs]`).
+    pub name: String,
+    /// `h(q)`: an expression of the coordinates (no velocities).
+    pub expr: Expr,
+    /// Its source text, for messages.
+    pub text: String,
+}
 
 /// A parsed Lagrangian model.
 #[derive(Clone, Debug, PartialEq)]
@@ -53,6 +84,15 @@ pub struct LagrangianModel {
     pub kinetic_text: String,
     /// Source text of `energy.potential`, for messages.
     pub potential_text: String,
+    /// `K` (`[stiffness] matrix`, `n × n`): the generalized force `−K q` (elastic energy
+    /// `½ qᵀ K q`, not part of `potential`).
+    pub stiffness: Option<Vec<Vec<Real>>>,
+    /// `D` (`[damping] matrix`, `n × n`): the generalized force `−D q̇`.
+    pub damping: Option<Vec<Vec<Real>>>,
+    /// `G` (`[input]`): the generalized force `G u` of the named inputs.
+    pub input: Option<Input>,
+    /// The measured outputs `h(q)` (`[outputs]`), sorted by name.
+    pub outputs: Vec<Output>,
 }
 
 impl LagrangianModel {
@@ -169,7 +209,10 @@ pub fn read(path: impl AsRef<Path>) -> Result<LagrangianModel, LagrangianError> 
 /// `energy.kinetic` or `energy.potential`; no coordinates; a coordinate or parameter name that is
 /// not an identifier, ends in `_dot`, is a function name, is given twice or names both a
 /// coordinate and a parameter (or a coordinate's velocity); a parameter that is not a finite
-/// number; an expression that does not parse ([`expr::parse`]); a velocity in the potential.
+/// number; an expression that does not parse ([`expr::parse`]); a velocity in the potential or an
+/// output; a `[stiffness]`, `[damping]` or `[input]` matrix of the wrong shape or with a
+/// non-finite entry; input names that are not names or repeat. `[flexible_link]` (the record the
+/// assumed-modes builder writes of its beam data) must be a table; its content is not read.
 pub fn from_str(text: &str, file: &str) -> Result<LagrangianModel, LagrangianError> {
     let table: toml::Table = text.parse().map_err(|e: toml::de::Error| LagrangianError::Toml {
         file: file.into(),
@@ -232,6 +275,21 @@ pub fn from_str(text: &str, file: &str) -> Result<LagrangianModel, LagrangianErr
             ),
         });
     }
+    let n = coordinates.len();
+    let stiffness = matrix_table(&table, "stiffness", file, n)?;
+    let damping = matrix_table(&table, "damping", file, n)?;
+    let input = input_table(&table, file, n)?;
+    let outputs = outputs_table(&table, file, names)?;
+    match table.get("flexible_link") {
+        None | Some(toml::Value::Table(_)) => {}
+        Some(v) => {
+            return Err(key_err(
+                file,
+                "flexible_link",
+                format!("must be a table [flexible_link], not a {}", type_name(v)),
+            ));
+        }
+    }
     Ok(LagrangianModel {
         file: file.into(),
         name,
@@ -241,7 +299,201 @@ pub fn from_str(text: &str, file: &str) -> Result<LagrangianModel, LagrangianErr
         potential,
         kinetic_text,
         potential_text,
+        stiffness,
+        damping,
+        input,
+        outputs,
     })
+}
+
+/// A table `[which]` with only the key `matrix`.
+fn only_keys(t: &toml::Table, which: &str, keys: &[&str], file: &str) -> Result<(), LagrangianError> {
+    for key in t.keys() {
+        if !keys.contains(&key.as_str()) {
+            return Err(key_err(
+                file,
+                &format!("{which}.{key}"),
+                format!("unknown key; the keys of [{which}] are {}", keys.join(", ")),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A matrix of finite numbers with `rows` rows of `cols` values (`key` names it in messages).
+fn matrix_value(
+    v: &toml::Value,
+    key: &str,
+    file: &str,
+    rows: usize,
+    cols: usize,
+) -> Result<Vec<Vec<Real>>, LagrangianError> {
+    let shape = format!("a list of {rows} rows (one per coordinate) of {cols} numbers");
+    let Some(list) = v.as_array() else {
+        return Err(key_err(file, key, format!("must be {shape}, not a {}", type_name(v))));
+    };
+    if list.len() != rows {
+        return Err(key_err(file, key, format!("has {} rows: it must be {shape}", list.len())));
+    }
+    let mut out = Vec::with_capacity(rows);
+    for (i, row) in list.iter().enumerate() {
+        let rkey = format!("{key}[{}]", i + 1);
+        let Some(row) = row.as_array() else {
+            return Err(key_err(file, &rkey, format!("must be a row of {cols} numbers, not a {}", type_name(row))));
+        };
+        if row.len() != cols {
+            return Err(key_err(file, &rkey, format!("has {} values: a row has {cols}", row.len())));
+        }
+        let mut values = Vec::with_capacity(cols);
+        for (j, x) in row.iter().enumerate() {
+            let x = match x {
+                toml::Value::Float(x) => *x,
+                toml::Value::Integer(i) => *i as Real,
+                x => {
+                    return Err(key_err(
+                        file,
+                        &format!("{rkey}[{}]", j + 1),
+                        format!("must be a number, not a {}", type_name(x)),
+                    ));
+                }
+            };
+            if !x.is_finite() {
+                return Err(key_err(file, &format!("{rkey}[{}]", j + 1), format!("{x} is not a finite number")));
+            }
+            values.push(x);
+        }
+        out.push(values);
+    }
+    Ok(out)
+}
+
+/// `[stiffness]` or `[damping]`: `matrix`, `n × n`.
+fn matrix_table(
+    table: &toml::Table,
+    which: &str,
+    file: &str,
+    n: usize,
+) -> Result<Option<Vec<Vec<Real>>>, LagrangianError> {
+    let t = match table.get(which) {
+        None => return Ok(None),
+        Some(toml::Value::Table(t)) => t,
+        Some(v) => {
+            return Err(key_err(
+                file,
+                which,
+                format!("must be a table [{which}] with a matrix, not a {}", type_name(v)),
+            ));
+        }
+    };
+    only_keys(t, which, &["matrix"], file)?;
+    let key = format!("{which}.matrix");
+    let Some(m) = t.get("matrix") else {
+        return Err(key_err(file, &key, format!("missing: give the {n} × {n} matrix, rows in coordinate order")));
+    };
+    matrix_value(m, &key, file, n, n).map(Some)
+}
+
+/// `[input]`: `names` and `matrix`, `n × names.len()`.
+fn input_table(table: &toml::Table, file: &str, n: usize) -> Result<Option<Input>, LagrangianError> {
+    let t = match table.get("input") {
+        None => return Ok(None),
+        Some(toml::Value::Table(t)) => t,
+        Some(v) => {
+            return Err(key_err(
+                file,
+                "input",
+                format!("must be a table [input] with names and matrix, not a {}", type_name(v)),
+            ));
+        }
+    };
+    only_keys(t, "input", &["names", "matrix"], file)?;
+    let Some(list) = t.get("names").and_then(toml::Value::as_array) else {
+        return Err(key_err(
+            file,
+            "input.names",
+            "missing or not a list: name the inputs, e.g. names = [\"tau1\", \"tau2\"]",
+        ));
+    };
+    if list.is_empty() {
+        return Err(key_err(file, "input.names", "is empty: name at least one input"));
+    }
+    let mut names: Vec<String> = Vec::with_capacity(list.len());
+    for (i, v) in list.iter().enumerate() {
+        let key = format!("input.names[{}]", i + 1);
+        let Some(name) = v.as_str() else {
+            return Err(key_err(file, &key, format!("must be a name (a string), not a {}", type_name(v))));
+        };
+        if !is_identifier(name) {
+            return Err(key_err(
+                file,
+                &key,
+                format!("\"{}\" is not a name: use letters, digits and `_`", name.escape_default()),
+            ));
+        }
+        if names.iter().any(|x| x == name) {
+            return Err(key_err(file, &key, format!("input \"{name}\" is named twice")));
+        }
+        names.push(name.to_string());
+    }
+    let Some(m) = t.get("matrix") else {
+        return Err(key_err(
+            file,
+            "input.matrix",
+            format!("missing: give G, {n} rows (one per coordinate) of {} values", names.len()),
+        ));
+    };
+    let matrix = matrix_value(m, "input.matrix", file, n, names.len())?;
+    Ok(Some(Input { names, matrix }))
+}
+
+/// `[outputs]`: each key an output name, each value an expression of the coordinates.
+fn outputs_table(table: &toml::Table, file: &str, names: Names<'_>) -> Result<Vec<Output>, LagrangianError> {
+    let t = match table.get("outputs") {
+        None => return Ok(Vec::new()),
+        Some(toml::Value::Table(t)) => t,
+        Some(v) => {
+            return Err(key_err(
+                file,
+                "outputs",
+                format!("must be a table [outputs] of expressions, not a {}", type_name(v)),
+            ));
+        }
+    };
+    let mut out = Vec::with_capacity(t.len());
+    for (name, v) in t {
+        let key = format!("outputs.{name}");
+        if !is_identifier(name) {
+            return Err(key_err(
+                file,
+                &key,
+                format!("\"{}\" is not a name: use letters, digits and `_`", name.escape_default()),
+            ));
+        }
+        let Some(text) = v.as_str() else {
+            return Err(key_err(file, &key, format!("must be an expression in a string, not a {}", type_name(v))));
+        };
+        let expr = expr::parse(text, names).map_err(|SyntaxError { column, message }| LagrangianError::Expression {
+            file: file.into(),
+            key: key.clone(),
+            text: text.into(),
+            column,
+            message,
+        })?;
+        if let Some((i, column)) = expr.first_velocity() {
+            return Err(LagrangianError::Expression {
+                file: file.into(),
+                key,
+                text: text.into(),
+                column,
+                message: format!(
+                    "an output is a function of the coordinates, and `{}_dot` is a velocity",
+                    names.coordinates[i]
+                ),
+            });
+        }
+        out.push(Output { name: name.clone(), expr, text: text.into() });
+    }
+    Ok(out)
 }
 
 /// Checks a name of a coordinate or parameter (`key` names it in messages).
