@@ -178,7 +178,8 @@ pub struct TreeState {
 
 /// The message of a [`DimensionError`] for positions at which the loops cannot close.
 pub(super) const NO_ASSEMBLY: &str =
-    "q: the loops cannot close at these active-joint positions (ClosedLoopDynamics::solve says why)";
+    "q: the loops cannot close at these active-joint positions, or the passive joints are undetermined there (a \
+     singular configuration); ClosedLoopDynamics::solve says which";
 
 /// A closed-loop robot's dynamics computed entirely by the numeric runtime.
 pub type RuntimeClosedLoop = ClosedLoopDynamics<super::RuntimeDynamics, crate::algorithms::closed_loop::RuntimeLoops>;
