@@ -11,10 +11,11 @@
 /// # How to fix it
 /// Size the buffers from [`Dynamics::dof`](super::Dynamics::dof) (or `Robot::dof`); `input` names the
 /// argument.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error(
-    "argument `{input}` has length {got}, expected {expected} (the robot's number of degrees of freedom or bodies)"
-)]
+///
+/// A closed-loop robot's dynamics ([`ClosedLoopDynamics`](super::closed_loop::ClosedLoopDynamics))
+/// also report active-joint positions at which the loops cannot close as this error, with
+/// `expected == got` and `input` saying so (the message is then `input` alone).
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct DimensionError {
     /// The argument.
     pub input: &'static str,
@@ -23,6 +24,21 @@ pub struct DimensionError {
     /// Given length.
     pub got: usize,
 }
+
+impl std::fmt::Display for DimensionError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.expected == self.got {
+            return f.write_str(self.input);
+        }
+        write!(
+            f,
+            "argument `{}` has length {}, expected {} (the robot's number of degrees of freedom or bodies)",
+            self.input, self.got, self.expected
+        )
+    }
+}
+
+impl std::error::Error for DimensionError {}
 
 /// An input with a NaN or infinite entry.
 ///

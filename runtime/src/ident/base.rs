@@ -283,7 +283,7 @@ impl BaseParameters {
     pub fn equivalent_robot(&self, robot: &Robot, pi_b: &[Real]) -> Result<Robot, IdentError> {
         if ParameterLayout::new(robot) != self.layout {
             return Err(DimensionError {
-                input: "robot (parameters)",
+                input: "robot: not the robot the base parameters were computed for (its parameter layout differs)",
                 expected: self.layout.len(),
                 got: ParameterLayout::new(robot).len(),
             }

@@ -177,8 +177,7 @@ pub struct TreeState {
 }
 
 /// The message of a [`DimensionError`] for positions at which the loops cannot close.
-pub(super) const NO_ASSEMBLY: &str =
-    "q: the loops cannot close at these active-joint positions, or the passive joints are undetermined there (a \
+pub(super) const NO_ASSEMBLY: &str = "q: the loops cannot close at these active-joint positions, or the passive joints are undetermined there (a \
      singular configuration); ClosedLoopDynamics::solve says which";
 
 /// A closed-loop robot's dynamics computed entirely by the numeric runtime.
