@@ -13,6 +13,7 @@
 mod builder;
 pub mod closed_loop;
 pub mod elastic;
+pub mod flexible;
 
 pub use builder::{ChildOrder, JointSpec, JointSpecKind, LinkSpec, RobotBuilder};
 
