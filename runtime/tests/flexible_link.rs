@@ -408,7 +408,7 @@ fn flexarm_matrices_and_outputs() {
 
 #[test]
 fn shipped_model_file_is_current() {
-    let text = FlexArm::illustrative().model().unwrap().to_toml("flexarm");
+    let text = resgen_runtime::io::flexarm::to_toml(&FlexArm::illustrative().model().unwrap(), "flexarm");
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../robots/flexarm.toml");
     if std::env::var_os("RESGEN_BLESS").is_some() {
         std::fs::write(path, &text).unwrap();
