@@ -380,3 +380,47 @@ fn deepest_expressions_are_derived() {
     assert!((v.g[1] - 995.0).abs() <= 1e-9 && v.g[0] == 0.0, "{:?}", v.g);
     assert!((v.tau[0] - 1980.0 * 0.5).abs() <= 1e-9);
 }
+
+/// The FLEXARM model file of the assumed-modes builder (`robots/flexarm.toml`) derives: `M` is
+/// symmetric positive definite with the modal block `M_δδ = I` (modes normalized as in the seed),
+/// independent of the cyclic `θ₁`, and `Ṁ − 2S` is skew.
+#[test]
+fn flexarm_model_file_derives() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../robots/flexarm.toml");
+    let m = lagrangian::read(path).unwrap();
+    assert_eq!(m.coordinates, ["theta1", "theta2", "delta1", "delta2"]);
+    assert_eq!(m.stiffness.as_ref().map(Vec::len), Some(4));
+    let d = derive_lagrangian(&m).unwrap();
+    let mut rng = SplitMix64::new(16);
+    for _ in 0..20 {
+        let mut s = state(&mut rng, 4);
+        s.q[2] *= 0.05;
+        s.q[3] *= 0.01;
+        let v = d.evaluate(&s.q, &s.qd, &s.qdd);
+        let mm = nalgebra::DMatrix::from_fn(4, 4, |i, j| v.M[i][j]);
+        assert!((&mm - mm.transpose()).amax() <= 1e-14);
+        assert!(mm.clone().cholesky().is_some(), "M not positive definite: {mm}");
+        for i in 2..4 {
+            for j in 2..4 {
+                assert!((v.M[i][j] - if i == j { 1.0 } else { 0.0 }).abs() <= 1e-12, "M_δδ = {:?}", v.M);
+            }
+        }
+        let mut shifted = s.q.clone();
+        shifted[0] += 1.234;
+        let w = d.evaluate(&shifted, &s.qd, &s.qdd);
+        assert!(max_diff(&flat(&v.M), &flat(&w.M)) <= 1e-12, "M depends on theta1");
+        let h = 1e-6;
+        let at = |t: f64| {
+            let q: Vec<f64> = s.q.iter().zip(&s.qd).map(|(q, v)| q + t * v).collect();
+            d.evaluate(&q, &s.qd, &s.qdd)
+        };
+        let (plus, minus) = (at(h), at(-h));
+        for i in 0..4 {
+            for j in 0..4 {
+                let nij = (plus.M[i][j] - minus.M[i][j]) / (2.0 * h) - 2.0 * v.C[i][j];
+                let nji = (plus.M[j][i] - minus.M[j][i]) / (2.0 * h) - 2.0 * v.C[j][i];
+                assert!((nij + nji).abs() <= 1e-7, "N + Nᵀ = {:e}", nij + nji);
+            }
+        }
+    }
+}
