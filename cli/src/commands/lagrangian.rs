@@ -106,6 +106,27 @@ pub fn eval_json(args: &EvalArgs) -> Result<String, Error> {
         }
     }
     let model = lagrangian::read(&robot.robot)?;
+    let mut unused: Vec<&str> = Vec::new();
+    if model.stiffness.is_some() {
+        unused.push("[stiffness] (K q)");
+    }
+    if model.damping.is_some() {
+        unused.push("[damping] (D q̇)");
+    }
+    if model.input.is_some() {
+        unused.push("[input] (G u)");
+    }
+    if !model.outputs.is_empty() {
+        unused.push("[outputs] (h(q))");
+    }
+    if !unused.is_empty() {
+        eprintln!(
+            "warning: {}: {} are read and checked but not part of eval's report, which holds the Lagrangian's terms \
+             (tau = M q̈ + C q̇ + g with g = ∂U/∂q)",
+            robot.robot.display(),
+            unused.join(", ")
+        );
+    }
     let derivation = derive_lagrangian(&model)?;
     let samples = read_samples(&model, &args.samples)?;
     let file = args.samples.display().to_string();
