@@ -214,10 +214,12 @@ impl ParamsArgs {
     /// Refuses `--params` for what it does not model (`why` says what and what to do instead).
     ///
     /// # Errors
-    /// [`Error::ParamsUnsupported`] when `--params` is given.
+    /// [`Unsupported::Params`](crate::error::Unsupported::Params) when `--params` is given.
     pub fn refuse(&self, command: &'static str, why: &'static str) -> Result<(), Error> {
         match &self.model {
-            Some(path) => Err(Error::ParamsUnsupported { command, model: path.clone(), why }),
+            Some(path) => {
+                Err(Error::Unsupported(crate::error::Unsupported::Params { command, model: path.clone(), why }))
+            }
             None => Ok(()),
         }
     }

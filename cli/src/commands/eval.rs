@@ -100,12 +100,12 @@ fn closed_loop_json(args: &EvalArgs) -> Result<String, Error> {
         (args.backend == Backend::Generated, "--backend generated"),
     ] {
         if given {
-            return Err(Error::ClosedLoopUnsupported {
+            return Err(Error::Unsupported(crate::error::Unsupported::ClosedLoop {
                 command: "eval",
                 option,
                 why: "closed-loop robots are evaluated by the runtime with rigid joints and the file's parameters \
                       (a generated crate of a closed-loop robot gives the same reduced model: resgen generate)",
-            });
+            }));
         }
     }
     let robot = args.robot.load_closed_loop()?;

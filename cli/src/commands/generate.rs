@@ -391,7 +391,7 @@ pub fn summary(
 /// the size checked on the tree first) and returns the summary for stderr.
 ///
 /// # Errors
-/// [`Error::ClosedLoopOption`] for `--elastic`, `--elastic-model`, `--regressor` or `--params`;
+/// [`Unsupported::ClosedLoopGenerate`](crate::error::Unsupported::ClosedLoopGenerate) for `--elastic`, `--elastic-model`, `--regressor` or `--params`;
 /// as [`summary`] otherwise.
 pub fn closed_loop_summary(args: &GenerateArgs) -> Result<String, Error> {
     let given = [
@@ -401,7 +401,10 @@ pub fn closed_loop_summary(args: &GenerateArgs) -> Result<String, Error> {
         ("--params", args.params.path().is_some()),
     ];
     if let Some((option, _)) = given.iter().find(|(_, g)| *g) {
-        return Err(Error::ClosedLoopOption { option, robot: args.robot.robot.clone() });
+        return Err(Error::Unsupported(crate::error::Unsupported::ClosedLoopGenerate {
+            option,
+            robot: args.robot.robot.clone(),
+        }));
     }
     if let Some(n) = args.name.as_deref() {
         check_package(n)?;

@@ -79,12 +79,12 @@ fn closed_loop(args: &InfoArgs) -> Result<String, Error> {
         [(args.ops, "--ops"), (args.elastic.elastic.is_some(), "--elastic"), (args.base_params, "--base-params")]
     {
         if given {
-            return Err(Error::ClosedLoopUnsupported {
+            return Err(Error::Unsupported(crate::error::Unsupported::ClosedLoop {
                 command: "info",
                 option,
                 why: "not available for closed-loop robots (info lists the tree, the active, passive and cut joints and \
                       the loops)",
-            });
+            }));
         }
     }
     let robot = resgen_runtime::parse::load_closed_loop(&args.robot.robot, &args.robot.options()?)?;

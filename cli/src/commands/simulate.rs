@@ -67,11 +67,11 @@ pub fn run(args: &SimulateArgs) -> Result<(), Error> {
     )?;
     if args.robot.is_closed_loop()? {
         if args.elastic.elastic.is_some() || args.params.path().is_some() {
-            return Err(Error::ClosedLoopUnsupported {
+            return Err(Error::Unsupported(crate::error::Unsupported::ClosedLoop {
                 command: "simulate",
                 option: if args.params.path().is_some() { "--params" } else { "--elastic" },
                 why: "closed-loop robots are simulated with rigid joints and the robot file's parameters",
-            });
+            }));
         }
         let (log, truth) = simulate_closed_loop_files(args, &outputs)?;
         write(&args.out, &log)?;
@@ -144,12 +144,12 @@ pub fn simulate_files(
     };
     let controller_model = match (sf.model_error, identified) {
         (Some(_), Some(model)) => {
-            return Err(Error::ParamsUnsupported {
+            return Err(Error::Unsupported(crate::error::Unsupported::Params {
                 command: "simulate",
                 model: model.to_path_buf(),
                 why: "the scenario's [model_error] perturbs the links' masses, centres of mass and inertias, which \
                       the identified base parameters do not determine; drop [model_error] or --params",
-            });
+            }));
         }
         (Some(m), None) => with_model_error(description, m.min, m.max, m.seed).map_err(failed)?,
         (None, _) => robot.clone(),

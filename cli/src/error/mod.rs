@@ -25,9 +25,11 @@ use crate::output::{OutputProblem, number};
 
 mod mismatch;
 mod state;
+mod unsupported;
 
 pub use mismatch::Mismatch;
 pub use state::StateError;
+pub use unsupported::Unsupported;
 
 /// The samples file format, for error messages.
 pub const SAMPLES_FORMAT: &str = r#"{"samples":[{"q":[..],"qd":[..],"qdd":[..]}, ..]}"#;
@@ -672,16 +674,6 @@ pub enum Error {
         #[source]
         source: Box<ScenarioError>,
     },
-    /// An option that closed-loop robots do not support.
-    #[error("resgen {command} {option}: {why}")]
-    ClosedLoopUnsupported {
-        /// The subcommand.
-        command: &'static str,
-        /// The option.
-        option: &'static str,
-        /// Why, and what to do instead.
-        why: &'static str,
-    },
     /// An option that Lagrangian models do not support.
     #[error("resgen {command} {option}: {why}")]
     LagrangianUnsupported {
@@ -692,26 +684,7 @@ pub enum Error {
         /// Why, and what to do instead.
         why: &'static str,
     },
-    /// An option of `resgen generate` that models trees only, for a closed-loop robot.
-    #[error(
-        "resgen generate {option}: {} is a closed-loop robot (cut joints), whose crate has the tree's rigid \
-         dynamics and the loop-closure functions only; generate it without {option}",
-        robot.display()
-    )]
-    ClosedLoopOption {
-        /// The option (`--elastic`, `--elastic-model`, `--regressor`, `--params`).
-        option: &'static str,
-        /// The robot file.
-        robot: PathBuf,
-    },
-    /// `--params` where the identified model does not apply.
-    #[error("resgen {command} --params {}: {why}", model.display())]
-    ParamsUnsupported {
-        /// The subcommand.
-        command: &'static str,
-        /// The model file.
-        model: PathBuf,
-        /// Why, and what to do instead.
-        why: &'static str,
-    },
+    /// An option the command does not take for this robot or model.
+    #[error(transparent)]
+    Unsupported(#[from] Unsupported),
 }

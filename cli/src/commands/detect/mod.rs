@@ -249,11 +249,11 @@ fn run_closed_loop(args: &DetectArgs) -> Result<(), Error> {
         (args.residual.is_some(), "--residual"),
     ] {
         if given {
-            return Err(Error::ClosedLoopUnsupported {
+            return Err(Error::Unsupported(crate::error::Unsupported::ClosedLoop {
                 command: "detect",
                 option,
                 why: "closed-loop robots are monitored with rigid joints and the robot file's parameters",
-            });
+            }));
         }
     }
     let robot = args.robot.load_closed_loop()?;
