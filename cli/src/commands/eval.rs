@@ -110,38 +110,8 @@ fn closed_loop_json(args: &EvalArgs) -> Result<String, Error> {
     }
     let robot = args.robot.load_closed_loop()?;
     let path = &args.samples;
-    let text = input::read_text(path, input::Kind::Samples).map_err(|source| Error::Read {
-        path: path.to_path_buf(),
-        what: "samples file",
-        source,
-    })?;
-    let samples =
-        Samples::from_json(&text).map_err(|source| Error::SamplesJson { path: path.to_path_buf(), source })?;
     let names: Vec<String> = robot.active().iter().map(|&j| robot.tree().joints()[j].name.clone()).collect();
-    for (i, st) in samples.samples.iter().enumerate() {
-        for (vector, v) in [("q", &st.q), ("qd", &st.qd), ("qdd", &st.qdd)] {
-            let err = if v.len() != robot.dof() {
-                Some(StateError::Length {
-                    sample: i,
-                    vector,
-                    len: v.len(),
-                    dof: robot.dof(),
-                    robot: format!("{} (closed loop: the active joints)", robot.name()),
-                    joints: names.clone(),
-                })
-            } else {
-                v.iter().enumerate().find(|(_, x)| !x.is_finite()).map(|(k, &x)| StateError::NotFinite {
-                    sample: i,
-                    vector,
-                    index: k,
-                    value: x,
-                })
-            };
-            if let Some(source) = err {
-                return Err(Error::States { file: path.display().to_string(), source });
-            }
-        }
-    }
+    let samples = read_samples_of(&format!("{} (closed loop: the active joints)", robot.name()), &names, path)?;
     let file = path.display().to_string();
     let report = resgen_runtime::eval::closed_loop::report(&robot, &samples)
         .map_err(|source| Error::Eval { file: file.clone(), source })?;
@@ -228,25 +198,38 @@ fn read_elastic_samples(robot: &ElasticRobot, path: &Path) -> Result<(Samples, M
 /// # Errors
 /// The first motor state with a vector of the wrong length or a non-finite value.
 pub fn check_motors(robot: &Robot, motors: &MotorSamples) -> Result<(), StateError> {
-    let n = robot.dof();
+    let joints = joint_names(robot);
     for (i, s) in motors.samples.iter().enumerate() {
         for (name, v) in [("theta", &s.theta), ("thetad", &s.thetad), ("thetadd", &s.thetadd)] {
-            vector_fits(robot, i, name, v, n)?;
+            vector_fits(robot.name(), &joints, i, name, v)?;
         }
     }
     Ok(())
 }
 
-/// Checks one vector of state `sample` (`name`): `n` finite values.
-fn vector_fits(robot: &Robot, sample: usize, name: &'static str, v: &[Real], n: usize) -> Result<(), StateError> {
+/// The joint names of `robot`, in q order.
+fn joint_names(robot: &Robot) -> Vec<String> {
+    robot.joints().iter().map(|j| j.name.clone()).collect()
+}
+
+/// Checks one vector of state `sample` (`name`) of the system `label` with coordinates `joints`:
+/// one finite value per coordinate.
+fn vector_fits(
+    label: &str,
+    joints: &[String],
+    sample: usize,
+    name: &'static str,
+    v: &[Real],
+) -> Result<(), StateError> {
+    let n = joints.len();
     if v.len() != n {
         return Err(StateError::Length {
             sample,
             vector: name,
             len: v.len(),
             dof: n,
-            robot: robot.name().to_string(),
-            joints: robot.joints().iter().map(|j| j.name.clone()).collect(),
+            robot: label.to_string(),
+            joints: joints.to_vec(),
         });
     }
     if let Some((k, &x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
@@ -273,6 +256,15 @@ fn generated_json(args: &EvalArgs, robot: &Robot) -> Result<String, Error> {
 /// of degrees of freedom or hold a non-finite value. Each message names the file and, where it
 /// applies, the sample (`samples[i]`, 0-based).
 pub fn read_samples(robot: &Robot, path: &Path) -> Result<Samples, Error> {
+    read_samples_of(robot.name(), &joint_names(robot), path)
+}
+
+/// [`read_samples`] for the system `label` with coordinates `joints` (a closed-loop robot's active
+/// joints, a Lagrangian model's coordinates).
+///
+/// # Errors
+/// As [`read_samples`].
+pub fn read_samples_of(label: &str, joints: &[String], path: &Path) -> Result<Samples, Error> {
     let text = input::read_text(path, input::Kind::Samples).map_err(|source| Error::Read {
         path: path.to_path_buf(),
         what: "samples file",
@@ -280,7 +272,7 @@ pub fn read_samples(robot: &Robot, path: &Path) -> Result<Samples, Error> {
     })?;
     let samples =
         Samples::from_json(&text).map_err(|source| Error::SamplesJson { path: path.to_path_buf(), source })?;
-    check(robot, &samples).map_err(|source| Error::States { file: path.display().to_string(), source })?;
+    check_of(label, joints, &samples).map_err(|source| Error::States { file: path.display().to_string(), source })?;
     Ok(samples)
 }
 
@@ -373,10 +365,14 @@ fn first_null(name: String, v: &Value) -> Option<String> {
 /// # Errors
 /// The first state with a vector of the wrong length or a non-finite value.
 pub fn check(robot: &Robot, samples: &Samples) -> Result<(), StateError> {
-    let n = robot.dof();
+    check_of(robot.name(), &joint_names(robot), samples)
+}
+
+/// [`check`] for the system `label` with coordinates `joints`.
+fn check_of(label: &str, joints: &[String], samples: &Samples) -> Result<(), StateError> {
     for (i, s) in samples.samples.iter().enumerate() {
         for (name, v) in [("q", &s.q), ("qd", &s.qd), ("qdd", &s.qdd)] {
-            vector_fits(robot, i, name, v, n)?;
+            vector_fits(label, joints, i, name, v)?;
         }
     }
     Ok(())

@@ -13,7 +13,7 @@ use resgen_runtime::parse::lagrangian::{self, LagrangianModel};
 use resgen_runtime::spatial::Real;
 
 use super::eval::{Backend, EvalArgs};
-use crate::error::{Error, StateError};
+use crate::error::Error;
 
 /// Whether `path` is a `.toml` file that declares `kind = "lagrangian"`. A file that cannot be
 /// read is not one (the robot loader then reports why it cannot be read).
@@ -163,37 +163,6 @@ pub fn eval_json(args: &EvalArgs) -> Result<String, Error> {
 
 /// Reads the samples file and checks every vector: one finite value per coordinate.
 fn read_samples(model: &LagrangianModel, path: &Path) -> Result<Samples, Error> {
-    let text = input::read_text(path, input::Kind::Samples).map_err(|source| Error::Read {
-        path: path.to_path_buf(),
-        what: "samples file",
-        source,
-    })?;
-    let samples =
-        Samples::from_json(&text).map_err(|source| Error::SamplesJson { path: path.to_path_buf(), source })?;
-    let n = model.dof();
-    for (i, s) in samples.samples.iter().enumerate() {
-        for (vector, v) in [("q", &s.q), ("qd", &s.qd), ("qdd", &s.qdd)] {
-            let err = if v.len() != n {
-                Some(StateError::Length {
-                    sample: i,
-                    vector,
-                    len: v.len(),
-                    dof: n,
-                    robot: format!("{} (Lagrangian model: its coordinates)", model.name),
-                    joints: model.coordinates.clone(),
-                })
-            } else {
-                v.iter().enumerate().find(|(_, x)| !x.is_finite()).map(|(k, &x)| StateError::NotFinite {
-                    sample: i,
-                    vector,
-                    index: k,
-                    value: x,
-                })
-            };
-            if let Some(source) = err {
-                return Err(Error::States { file: path.display().to_string(), source });
-            }
-        }
-    }
-    Ok(samples)
+    let label = format!("{} (Lagrangian model: its coordinates)", model.name);
+    crate::commands::eval::read_samples_of(&label, &model.coordinates, path)
 }
